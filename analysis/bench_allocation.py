@@ -1,4 +1,4 @@
-"""Benchmark of the allocators (issue 3, item 8): microseconds per call, side by side.
+"""Benchmark of the allocators: microseconds per call, side by side.
 
 Every allocator gets the same stream of demands, one ``allocate`` call per demand as in a
 control loop, in one run of this script. The stream is a smooth, slowly varying demand (sums

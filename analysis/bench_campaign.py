@@ -1,4 +1,4 @@
-"""Benchmark of a fault campaign (issue 6): the 100-run horizontal-fault campaign.
+"""Benchmark of a fault campaign: the 100-run horizontal-fault campaign.
 
 Runs the built-in campaign ``horizontal-faults`` -- all 10 single and double faults of the
 horizontal thrusters T1-T4 x 5 fault times x 2 allocators (pseudo-inverse and the bounded
@@ -29,9 +29,9 @@ import shutil
 import time
 from pathlib import Path
 
-from auvctl.campaign import _resolve, load_campaign, parse_campaign, run_campaign, summarize
-from auvctl.config import read_toml
-from auvctl.plotting.faults import save_campaign_figures
+from auvctl.campaign import load_campaign, parse_campaign, run_campaign, summarize
+from auvctl.config import read_toml, resolve_file
+from auvctl.plotting.campaign import save_campaign_figures
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs" / "benchmarks"
@@ -50,7 +50,7 @@ def main() -> None:
     campaign = load_campaign(args.campaign)
     suffix = ""
     if args.allocators:
-        path = _resolve(args.campaign)
+        path = resolve_file("campaigns", args.campaign)
         doc = read_toml(path)
         doc.setdefault("axes", {})["allocators"] = args.allocators.split(",")
         campaign = parse_campaign(doc, path.name, path.parent, str(path))
@@ -88,7 +88,7 @@ def main() -> None:
     (DOCS / f"campaign{suffix}.json").write_text(json.dumps(record, indent=2) + "\n")
     rows = [
         ("campaign", f"``{campaign.name}`` ({len(campaign)} runs of "
-                     f"{campaign.runs[0].scenario.get('duration', '?')} s)"),
+                     f"{campaign.runs[0].scenario.duration} s)"),
         ("worker processes / CPUs", f"{args.workers} / {os.cpu_count()}"),
         ("wall time", f"{wall:.0f} s ({wall / 60:.1f} min; limit 5 min)"),
         ("sum of the runs' own times", f"{sum(per_run):.0f} s"),

@@ -1,4 +1,4 @@
-"""Benchmark of the closed-loop simulation (issue 4): speed and step-size independence.
+"""Benchmark of the closed-loop simulation: speed and step-size independence.
 
 Runs the paper's Case 2 (500 s, T4 fails at 100 s and T1 at 200 s) at the default control
 rate (10 Hz) with each allocator, best of ``--repeat`` runs, and reports the wall time, the
@@ -67,12 +67,12 @@ def main() -> None:
             "allocator": name, "wall_time_s": wall,
             "real_time_factor": case2.duration / wall,
             "per_control_step_us": 1e6 * wall / steps,
-            "allocation_share": alloc_time / res.metadata["wall_time_s"],
+            "allocation_share": alloc_time / res.wall_time_s,
             "runs": repeat,
         })
         print(f"Case 2, {name:11s}: {wall:6.3f} s wall, real-time factor "
               f"{case2.duration / wall:6.0f}, {1e6 * wall / steps:6.1f} us per control step "
-              f"({100 * alloc_time / res.metadata['wall_time_s']:.0f} % of it reported by the "
+              f"({100 * alloc_time / res.wall_time_s:.0f} % of it reported by the "
               "allocator as its solve time)")
 
     # Step halving on the whole mission: 0.05 s -> 0.025 s vehicle step.

@@ -1,4 +1,4 @@
-"""Fault campaigns over the paper's mission: fault sets, times, delays, detector (issue 6).
+"""Fault campaigns over the paper's mission: fault sets, times, delays, detector.
 
 ``python analysis/fault_campaigns.py [OUT]``
 

@@ -1,4 +1,4 @@
-"""Fault detection from the motor current: signatures, delays, false alarms, ROC (issue 6).
+"""Fault detection from the motor current: signatures, delays, false alarms, ROC.
 
 ``python analysis/fault_detection.py [OUT]``
 

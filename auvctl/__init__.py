@@ -5,6 +5,7 @@ The modules follow the data flow: parameters (:mod:`auvctl.params`) feed the thr
 control and simulation build on them; analysis and reports come last.
 """
 
+from ._version import __version__ as __version__
 from .exceptions import (
     AllocationError,
     AuvctlError,
@@ -17,8 +18,6 @@ from .exceptions import (
 from .params import Thruster, Vehicle, builtin_vehicles, load_vehicle
 from .thruster import ThrusterParams
 from .vehicle import VehicleModel, configuration_matrix
-
-__version__ = "0.1.0"
 
 __all__ = [
     "AllocationError",

@@ -41,28 +41,3 @@ def as_vector(value: ArrayLike, length: int | None, name: str) -> NDArray[np.flo
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name}: expected finite values, got {arr.tolist()}")
     return arr
-
-
-def as_array(value: ArrayLike, shape_tail: tuple[int, ...], name: str) -> NDArray[np.float64]:
-    """Return ``value`` as a finite float array whose trailing dimensions are ``shape_tail``.
-
-    Used for batched inputs, e.g. ``shape_tail=(6,)`` accepts ``(6,)`` and ``(N, 6)``.
-
-    Raises
-    ------
-    InputError
-        If the trailing shape differs or a value is not finite.
-    """
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{name}: expected numbers, got {value!r}") from exc
-    k = len(shape_tail)
-    if arr.ndim < k or arr.shape[arr.ndim - k :] != shape_tail:
-        raise InputError(
-            f"{name}: expected an array of shape (..., {', '.join(map(str, shape_tail))}), "
-            f"got shape {arr.shape}"
-        )
-    if not np.all(np.isfinite(arr)):
-        raise InputError(f"{name}: expected finite values")
-    return arr

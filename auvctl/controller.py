@@ -1,4 +1,4 @@
-"""The paper's tracking controller (MODEL.md section 7; paper Eqs. 19-20, after Choi & Kondo).
+"""The paper's tracking controller (paper Eqs. 19-20, after Choi & Kondo).
 
 Two cascaded proportional loops, one translational and one rotational:
 
@@ -38,6 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import ParameterError
+from .kinematics import wrap_angle
 
 __all__ = [
     "ControllerGains",
@@ -127,12 +128,6 @@ class ControllerOutput:
     F_ned: NDArray[np.float64]
     velocity_limited: bool
     rate_limited: NDArray[np.bool_]
-
-
-def wrap_angle(angle: ArrayLike) -> NDArray[np.float64]:
-    """Wrap ``angle`` [rad] (scalar or array) to ``(-pi, pi]`` [rad]."""
-    a = np.asarray(angle, dtype=float)
-    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
 
 
 def _rotation(phi: float, theta: float, psi: float) -> NDArray[np.float64]:

@@ -5,6 +5,18 @@ either the toolbox's own family or the builtin it is a kind of (``ValueError`` f
 input, ``RuntimeError`` for a computation that could not finish). The command-line
 interface turns any :class:`AuvctlError` into one line on standard error and a non-zero
 exit status.
+
+Which one to raise:
+
+- :class:`ParameterError` -- the *configuration* is wrong: a vehicle, scenario or campaign
+  file, an override of one, or a value that describes the vehicle or the run (parameter
+  sets, fault schedules, gains, options). The message names the file or the object and the
+  key.
+- :class:`InputError` -- the *arguments of a call* are wrong: an array of the wrong shape or
+  not finite, a name not in a registry, a value outside what the function accepts.
+
+Messages say what was expected and what came, in the library's terms (argument, key or
+file names); they never name a command-line flag -- the command-line interface adds that.
 """
 
 from __future__ import annotations

@@ -30,8 +30,8 @@ Fault kinds are entries of :data:`FAULT_KINDS`: a :class:`FaultKind` says which 
 fault of that kind takes (with defaults), which modifiers it sets, and what a perfect
 detector would report. Two kinds are the paper's: ``"total"`` (no thrust) and
 ``"partial"`` (thrust reduced to a share ``effectiveness``); both leave the motor's load as
-it was, so they do not show in the motor current. The fault library of issue 6 adds the
-physical faults behind them, each with its current signature (:mod:`auvctl.detection`):
+it was, so they do not show in the motor current. The fault library adds the physical
+faults behind them, each with its current signature (:mod:`auvctl.detection`):
 ``"dead"`` (drive lost: open circuit), ``"lost_propeller"``, ``"jammed"``, ``"fouled"``,
 ``"damaged_propeller"`` and ``"flooded"``. Adding a kind is adding an entry; the scenario
 loader reads each kind's options by name.
@@ -56,7 +56,7 @@ from numpy.typing import NDArray
 from .exceptions import ParameterError
 from .health import ThrusterHealth
 from .params import Vehicle
-from .thruster import ThrusterParams
+from .thruster import ThrusterParams, per_thruster, rotor_coefficients
 
 __all__ = [
     "ThrusterCondition",
@@ -64,6 +64,7 @@ __all__ = [
     "FAULT_KINDS",
     "ThrusterFault",
     "FaultSchedule",
+    "condition_for",
     "ThrusterMeasurement",
     "HealthEstimator",
     "OracleHealthEstimator",
@@ -151,26 +152,13 @@ class ThrusterCondition:
         parameters of :class:`~auvctl.thruster.ThrusterParams`)."""
         if np.all(self.resistance_scale == 1):
             return p
-        Ra = np.broadcast_to(np.asarray(p.Ra, float), (self.n_thrusters,))
-        return replace(p, Ra=Ra * self.resistance_scale)
+        return replace(p, Ra=per_thruster(p.Ra, self.n_thrusters) * self.resistance_scale)
 
     def rotor_coefficients(self, p: ThrusterParams) -> tuple[NDArray, NDArray, NDArray]:
-        """Coefficients of the rotor ODE ``dn/dt = a V - b n - c |n| n`` per thruster.
-
-        From Eq. 11 with this condition: ``a = Km / (2 pi Jp s_R Ra)`` [rps/(s V)],
-        ``b = Km^2 / (Jp s_R Ra)`` [1/s], ``c = s_Q Qnn / (2 pi Jp)`` [1/rps].
+        """Coefficients of the rotor ODE ``dn/dt = a V - b n - c |n| n`` per thruster under
+        this condition (:func:`auvctl.thruster.rotor_coefficients` with ``s_R`` and ``s_Q``).
         """
-        m = self.n_thrusters
-
-        def arr(x: object) -> NDArray[np.float64]:
-            return np.broadcast_to(np.asarray(x, dtype=float), (m,))
-
-        Ra = arr(p.Ra) * self.resistance_scale
-        Km, Jp, Qnn = arr(p.Km), arr(p.Jp), arr(p.Qnn)
-        a = Km / (2.0 * math.pi * Jp * Ra)
-        b = Km**2 / (Jp * Ra)
-        c = self.torque_scale * Qnn / (2.0 * math.pi * Jp)
-        return a, b, c
+        return rotor_coefficients(p, self.n_thrusters, self.resistance_scale, self.torque_scale)
 
 
 @dataclass(frozen=True)
@@ -250,7 +238,7 @@ FAULT_KINDS: dict[str, FaultKind] = {
         belief=lambda o: (o["effectiveness"], None),
         check=_check_partial,
     ),
-    # -- the fault library of issue 6: physical faults with a current signature ----------
+    # -- the fault library: physical faults with a current signature ---------------------
     "dead": FaultKind(
         name="dead",
         description="drive or wiring lost (open circuit): no current, no motor torque, no "
@@ -452,11 +440,32 @@ class FaultSchedule:
         return sorted({f.time for f in self.faults}
                       | {f.end_time for f in self.faults if f.end_time is not None})
 
-    def detection_times(self) -> list[float]:
-        """Sorted distinct times at which the oracle's estimate changes [s]."""
-        return sorted({f.detection_time for f in self.faults}
-                      | {f.end_time + f.detection_delay for f in self.faults
-                         if f.end_time is not None})
+
+def condition_for(m: int, faults: dict[int, tuple[str, dict]] | None = None) -> ThrusterCondition:
+    """The true condition of ``m`` thrusters with some of them faulty.
+
+    Parameters
+    ----------
+    m : int
+        Number of thrusters.
+    faults : dict, optional
+        ``{index: (kind, options)}`` with 0-based thruster indices and kinds of
+        :data:`FAULT_KINDS` (missing options take the kind's defaults).
+
+    Returns
+    -------
+    ThrusterCondition
+
+    Raises
+    ------
+    ParameterError
+        For an unknown kind or invalid options.
+    """
+    cond = ThrusterCondition.nominal(m)
+    for index, (kind, options) in (faults or {}).items():
+        fault = ThrusterFault(int(index), 0.0, kind, dict(options or {}))
+        cond = cond.with_modifiers(int(index), fault.modifiers())
+    return cond
 
 
 @dataclass(frozen=True)
@@ -526,14 +535,14 @@ class OracleHealthEstimator:
         if key not in self._cache:
             assert self._vehicle is not None
             health = ThrusterHealth.healthy(self._vehicle)
-            V_max = np.broadcast_to(np.asarray(self._vehicle.thruster_params.V_max, float),
-                                    (self._vehicle.n_thrusters,))
+            V_max = per_thruster(self._vehicle.thruster_params.V_max,
+                                 self._vehicle.n_thrusters)
             for i in known:
                 f = self.schedule.faults[i]
-                e, V_lim = f.belief()
+                e, V_limit = f.belief()
                 health = health.with_fault(f.thruster, effectiveness=e,
-                                           V_limit=V_max[f.thruster] if V_lim is None
-                                           else V_lim)
+                                           V_limit=V_max[f.thruster] if V_limit is None
+                                           else V_limit)
             self._cache[key] = health
         return self._cache[key]
 

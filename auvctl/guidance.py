@@ -1,4 +1,4 @@
-"""Guidance: a time-parameterised reference along waypoints (MODEL.md section 8).
+"""Guidance: a time-parameterised reference along waypoints (paper Fig. 7).
 
 The reference point moves along straight legs between waypoints at a constant speed, and
 may wait (a *hold*) at any waypoint before leaving it. The pose reference is
@@ -8,7 +8,7 @@ hovering AUV translates in every direction without turning, so it keeps its head
 roll 0 (roll is not controlled; the entry is only there so the vector has the shape of
 ``eta``).
 
-How the paper moves its reference along the path is not given (MODEL.md section 8); a point
+How the paper moves its reference along the path is not given (docs/model.rst, 'Scenarios'); a point
 moving at constant speed is the natural reading, and it is what :class:`WaypointPath` does.
 The reference velocity is discontinuous at each waypoint; the controller of
 :mod:`auvctl.controller` does not use it (the paper's law has no feed-forward), it is
@@ -28,7 +28,7 @@ from .exceptions import InputError, ParameterError
 
 __all__ = ["WaypointPath", "PAPER_WAYPOINTS"]
 
-#: The paper's path (MODEL.md section 8; paper Fig. 7) in NED [m]: submerge 5 m, -5 m in x,
+#: The paper's path (paper Fig. 7; docs/model.rst, 'Scenarios') in NED [m]: submerge 5 m, -5 m in x,
 #: back to x = 0 while moving 3 m in y, 2 m more in y, -5 m in x, surface.
 PAPER_WAYPOINTS: NDArray[np.float64] = np.array(
     [

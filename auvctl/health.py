@@ -1,4 +1,4 @@
-"""Thruster health: working, failed, or partly failed (issue 3, item 1).
+"""Thruster health: working, failed, or partly failed.
 
 One type, :class:`ThrusterHealth`, is shared by allocation, simulation and reports. Per
 thruster it holds
@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import InputError
 from .params import Vehicle
+from .thruster import per_thruster
 
 __all__ = ["ThrusterHealth"]
 
@@ -116,7 +117,7 @@ class ThrusterHealth:
     def healthy(cls, vehicle: Vehicle) -> ThrusterHealth:
         """Every thruster working: effectiveness 1 and ``V_limit = V_max`` of each thruster."""
         m = vehicle.n_thrusters
-        V_max = np.broadcast_to(np.asarray(vehicle.thruster_params.V_max, float), (m,))
+        V_max = per_thruster(vehicle.thruster_params.V_max, m)
         return cls(np.ones(m), V_max)
 
     @classmethod
@@ -216,8 +217,7 @@ class ThrusterHealth:
         """
         names = list(names) if names is not None else [f"T{i + 1}" for i in range(
             self.n_thrusters)]
-        vmax = None if V_max is None else np.broadcast_to(np.asarray(V_max, float),
-                                                          (self.n_thrusters,))
+        V_max = None if V_max is None else per_thruster(V_max, self.n_thrusters)
         parts = []
         failed = [name for i, name in enumerate(names) if self.failed[i]]
         for i, name in enumerate(names):
@@ -226,7 +226,7 @@ class ThrusterHealth:
             bits = []
             if self.effectiveness[i] < 1.0:
                 bits.append(f"at {100 * self.effectiveness[i]:.3g} % effectiveness")
-            if vmax is not None and self.V_limit[i] < vmax[i]:
+            if V_max is not None and self.V_limit[i] < V_max[i]:
                 bits.append(f"limited to {self.V_limit[i]:.3g} V")
             if bits:
                 parts.append(f"{name} " + " and ".join(bits))

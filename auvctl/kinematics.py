@@ -1,4 +1,4 @@
-"""Euler-angle kinematics of a marine craft (MODEL.md section 2; Fossen 2021, section 2.2).
+"""Euler-angle kinematics of a marine craft (paper Eqs. 1-2; Fossen 2021, section 2.2).
 
 Frames: inertial North-East-Down (NED, ``z`` down); body ``x`` forward, ``y`` starboard,
 ``z`` down. Pose ``eta = [x, y, z, phi, theta, psi]`` [m, rad]; body velocity
@@ -16,12 +16,42 @@ from numpy.typing import ArrayLike, NDArray
 from ._validate import as_vector
 from .exceptions import SingularityError
 
-__all__ = ["rotation_matrix", "euler_rate_matrix", "jacobian", "PITCH_SINGULARITY_TOL"]
+__all__ = ["skew", "rotation_matrix", "euler_rate_matrix", "jacobian", "PITCH_SINGULARITY_TOL",
+           "DOF_LABELS", "ETA_NAMES", "ETA_UNITS", "NU_NAMES", "NU_UNITS", "DOF_NAMES",
+           "DOF_UNITS", "wrap_angle"]
+
+#: The six degrees of freedom, in the order of ``eta``, ``nu`` and ``tau``.
+DOF_LABELS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+#: Pose components (NED position, Euler angles) and their units.
+ETA_NAMES = ("x", "y", "z", "phi", "theta", "psi")
+ETA_UNITS = ("m", "m", "m", "rad", "rad", "rad")
+#: Body-velocity components and their units.
+NU_NAMES = ("u", "v", "w", "p", "q", "r")
+NU_UNITS = ("m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s")
+#: Generalised forces and moments (SNAME names, Fossen 2021 Table 2.1) and their units.
+DOF_NAMES = ("X", "Y", "Z", "K", "M", "N")
+DOF_UNITS = ("N", "N", "N", "N m", "N m", "N m")
 
 #: ``abs(cos(theta))`` below this is treated as the pitch singularity: the Euler-rate matrix J2
 #: has entries of order 1/cos(theta), so below 1e-6 they exceed 1e6 and integrating them
 #: gives meaningless attitudes rather than an error.
 PITCH_SINGULARITY_TOL = 1e-6
+
+
+def skew(a: ArrayLike) -> NDArray[np.float64]:
+    """Skew-symmetric cross-product matrix ``S(a)`` with ``S(a) b = a x b``.
+
+    Parameters
+    ----------
+    a : (3,) array_like
+        Vector.
+
+    Returns
+    -------
+    (3, 3) ndarray
+    """
+    a1, a2, a3 = np.asarray(a, dtype=float)
+    return np.array([[0.0, -a3, a2], [a3, 0.0, -a1], [-a2, a1, 0.0]])
 
 
 def rotation_matrix(phi: float, theta: float, psi: float) -> NDArray[np.float64]:
@@ -110,3 +140,9 @@ def jacobian(eta: ArrayLike) -> NDArray[np.float64]:
     J[:3, :3] = rotation_matrix(*eta[3:])
     J[3:, 3:] = euler_rate_matrix(eta[3], eta[4])
     return J
+
+
+def wrap_angle(angle: ArrayLike) -> NDArray[np.float64]:
+    """Wrap ``angle`` [rad] (scalar or array) to ``(-pi, pi]`` [rad]."""
+    a = np.asarray(angle, dtype=float)
+    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)

@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 from .config import TableReader, builtin_names, read_toml, resolve_file
 from .exceptions import ParameterError
+from .mass import added_mass_matrix, rigid_body_mass_matrix
 from .thruster import ThrusterParams
 
 __all__ = [
@@ -55,7 +56,7 @@ class Thruster:
 
 @dataclass(frozen=True)
 class Vehicle:
-    """Parameters of a vehicle: rigid body, hydrodynamics and thrusters (MODEL.md sections 3-5).
+    """Parameters of a vehicle: rigid body, hydrodynamics and thrusters (paper Eqs. 3-17).
 
     Attributes
     ----------
@@ -253,10 +254,8 @@ def parse_vehicle(data: dict, source_name: str = "<vehicle>") -> Vehicle:
         thrusters=tuple(thrusters),
         thruster_params=ThrusterParams(**{k: np.array(v) for k, v in per_thruster.items()}),
     )
-    # Deferred import: vehicle.py builds on this module.
-    from .vehicle import mass_matrix
-
-    eig = np.linalg.eigvalsh(mass_matrix(vehicle))
+    M = rigid_body_mass_matrix(mass, inertia, r_G) + added_mass_matrix(added_mass)
+    eig = np.linalg.eigvalsh(M)
     if eig.min() <= 0:
         raise ParameterError(
             f"{source_name}: the total mass matrix M = M_RB + M_A is not positive definite "

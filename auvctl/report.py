@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import __version__
+from ._version import __version__
 from .studies import STUDIES, StudyResult, load_study
 
 __all__ = ["ReportOutcome", "build_report", "write_index"]

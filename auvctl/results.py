@@ -12,8 +12,11 @@ Files (:meth:`SimulationResult.save`, :meth:`SimulationResult.load`):
 ``<stem>.npz``
     One array per signal, under the signal's name (numpy ``savez_compressed``).
 ``<stem>.json``
-    ``{"format": "auvctl-simulation-result", "version": 1, "metadata": {...},
-    "metrics": {...}, "signals": {name: {"unit", "columns", "description"}}}``.
+    ``{"format": "auvctl-simulation-result", "version": 2, "run": {...}, "metadata": {...},
+    "metrics": {...}, "signals": {name: {"unit", "columns", "description"}}}``; ``run``
+    holds the typed facts of the run (:data:`RUN_FIELDS`: vehicle, thruster names and
+    bounds, allocator, faults, ...). Version-1 files, which kept those facts in
+    ``metadata``, load too.
 ``<stem>.csv`` (:meth:`SimulationResult.to_csv`)
     One column per scalar series, named with its unit (``x_m``, ``n_T1_rps``,
     ``X_demand_N``, ...); the allocation status as text. For spreadsheets; it does not load
@@ -27,7 +30,7 @@ from __future__ import annotations
 
 import csv
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -36,18 +39,22 @@ from numpy.typing import NDArray
 
 from ._json import to_jsonable
 from .exceptions import InputError, ParameterError
+from .kinematics import (
+    DOF_NAMES,
+    DOF_UNITS,
+    ETA_NAMES,
+    ETA_UNITS,
+    NU_NAMES,
+    NU_UNITS,
+    wrap_angle,
+)
 
-__all__ = ["SimulationResult", "SIGNALS", "Signal", "RESULT_FORMAT", "RESULT_VERSION"]
+__all__ = ["SimulationResult", "SIGNALS", "Signal", "FaultRecord", "RUN_FIELDS",
+           "RESULT_FORMAT", "RESULT_VERSION"]
 
 RESULT_FORMAT = "auvctl-simulation-result"
-RESULT_VERSION = 1
+RESULT_VERSION = 2
 
-_ETA = ("x", "y", "z", "phi", "theta", "psi")
-_ETA_UNITS = ("m", "m", "m", "rad", "rad", "rad")
-_NU = ("u", "v", "w", "p", "q", "r")
-_NU_UNITS = ("m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s")
-_TAU = ("X", "Y", "Z", "K", "M", "N")
-_TAU_UNITS = ("N", "N", "N", "N m", "N m", "N m")
 
 
 @dataclass(frozen=True)
@@ -113,6 +120,66 @@ _CSV_DOF = {"tau_demand": "demand", "tau_allocated": "allocated",
 
 
 
+@dataclass(frozen=True)
+class FaultRecord:
+    """One thruster fault of a run, as the result records it.
+
+    Attributes
+    ----------
+    thruster : str
+        Thruster name, e.g. ``"T4"``.
+    time : float
+        Onset [s].
+    kind : str
+        Fault kind (a key of :data:`auvctl.faults.FAULT_KINDS`).
+    options : dict
+        The kind's options, e.g. ``{"effectiveness": 0.5}``.
+    detection_delay : float
+        Delay before the allocator learns of it [s] (0: at once).
+    end_time : float or None
+        End of the fault [s]; ``None`` if it lasts.
+    description : str
+        One line for people, e.g. ``"T4 total at 150 s"``.
+    """
+
+    thruster: str
+    time: float
+    kind: str
+    options: dict[str, Any] = field(default_factory=dict)
+    detection_delay: float = 0.0
+    end_time: float | None = None
+    description: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        """The record as plain JSON-able values."""
+        return {"thruster": self.thruster, "time": self.time, "kind": self.kind,
+                "options": dict(self.options), "detection_delay": self.detection_delay,
+                "end_time": self.end_time, "description": self.description}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> FaultRecord:
+        """Inverse of :meth:`to_dict`."""
+        return cls(thruster=str(data["thruster"]), time=float(data["time"]),
+                   kind=str(data["kind"]), options=dict(data.get("options") or {}),
+                   detection_delay=float(data.get("detection_delay") or 0.0),
+                   end_time=None if data.get("end_time") is None else float(data["end_time"]),
+                   description=str(data.get("description", "")))
+
+
+#: The typed facts of a run saved under ``"run"`` in the JSON file, with their units.
+RUN_FIELDS: dict[str, str] = {
+    "vehicle": "vehicle name",
+    "thruster_names": "thruster names, T1..Tm",
+    "thrust_max": "thrust bound of each thruster at the voltage limit [N]",
+    "V_max": "voltage limit of each thruster [V]",
+    "allocator": "allocator name (auvctl.allocation.ALLOCATOR_NAMES)",
+    "faults": "the run's faults (FaultRecord)",
+    "waypoints": "guidance waypoints in NED (P, 3) [m]",
+    "health_estimator": "class of the allocator's health estimator",
+    "wall_time_s": "wall-clock time of the run [s]",
+}
+
+
 def _unit_tag(unit: str) -> str:
     return unit.replace("/", "_").replace(" ", "")
 
@@ -139,8 +206,28 @@ class SimulationResult:
         Cumulative electrical energy [J].
     solve_time : (K,) ndarray
         [s].
+    vehicle : str
+        Vehicle name.
+    thruster_names : tuple of str
+        Thruster names; ``T1..Tm`` if empty.
+    thrust_max : (m,) ndarray
+        Thrust bound of each thruster at its voltage limit [N]; empty if unknown.
+    V_max : (m,) ndarray
+        Voltage limit of each thruster [V]; empty if unknown.
+    allocator : str
+        Allocator name.
+    faults : tuple of FaultRecord
+        The run's faults.
+    waypoints : (P, 3) ndarray
+        Guidance waypoints in NED [m]; empty if unknown.
+    health_estimator : str
+        Class name of the health estimator the allocator used.
+    wall_time_s : float or None
+        Wall-clock time of the run [s].
     metadata : dict
-        Scenario, vehicle, allocator, thruster names, faults, options, wall time (JSON-able).
+        Free JSON-able extras, not read by auvctl: the scenario (name, file, overrides,
+        allocator options) and the run's inputs as given (gains, path, integrator, control
+        rate, duration, ocean current).
     """
 
     t: NDArray[np.float64]
@@ -162,20 +249,35 @@ class SimulationResult:
     thrust_scale: NDArray[np.float64]
     energy: NDArray[np.float64]
     solve_time: NDArray[np.float64]
+    vehicle: str = ""
+    thruster_names: tuple[str, ...] = ()
+    thrust_max: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    V_max: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    allocator: str = ""
+    faults: tuple[FaultRecord, ...] = ()
+    waypoints: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
+    health_estimator: str = ""
+    wall_time_s: float | None = None
     metadata: dict[str, Any] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        m = self.n.shape[1] if self.n.ndim == 2 else 0
+        names = tuple(self.thruster_names) or tuple(f"T{i + 1}" for i in range(m))
+        if len(names) != m:
+            raise InputError(f"thruster_names: expected {m} names (one per column of n), "
+                             f"got {len(names)}")
+        object.__setattr__(self, "thruster_names", names)
+        for name in ("thrust_max", "V_max"):
+            arr = np.asarray(getattr(self, name), dtype=float).reshape(-1)
+            if arr.size not in (0, m):
+                raise InputError(f"{name}: expected {m} values (one per thruster) or none, "
+                                 f"got {arr.size}")
+            object.__setattr__(self, name, arr)
+        object.__setattr__(self, "waypoints",
+                           np.asarray(self.waypoints, dtype=float).reshape(-1, 3))
+        object.__setattr__(self, "faults", tuple(self.faults))
+
     # -- derived quantities ----------------------------------------------------------------
-    @property
-    def thruster_names(self) -> tuple[str, ...]:
-        """Thruster names, ``T1..Tm`` unless the metadata says otherwise."""
-        names = self.metadata.get("thruster_names")
-        return tuple(names) if names else tuple(f"T{i + 1}" for i in range(self.n.shape[1]))
-
-    @property
-    def fault_times(self) -> list[float]:
-        """Times of the faults in the metadata [s]."""
-        return sorted({float(f["time"]) for f in self.metadata.get("faults", [])})
-
     def error(self) -> NDArray[np.float64]:
         """Tracking error ``eta - eta_ref`` (K, 6) [m, rad], angles wrapped to (-pi, pi].
 
@@ -184,7 +286,7 @@ class SimulationResult:
         """
         e = self.eta - self.eta_ref
         e[:, 3] = self.eta[:, 3]
-        e[:, 3:] = np.pi - np.mod(np.pi - e[:, 3:], 2.0 * np.pi)
+        e[:, 3:] = wrap_angle(e[:, 3:])
         return e
 
     def metrics(self) -> dict[str, Any]:
@@ -207,7 +309,7 @@ class SimulationResult:
         sat_any = np.any(self.saturated[:-1], axis=1) if len(self.t) > 1 else np.zeros(0, bool)
         statuses, counts = np.unique(self.allocation_status, return_counts=True)
         duration = float(self.t[-1] - self.t[0])
-        wall = self.metadata.get("wall_time_s")
+        wall = self.wall_time_s
         return {
             "max_abs_error_m": dict(zip("xyz", np.max(np.abs(pos), axis=0).tolist(),
                                         strict=True)),
@@ -239,17 +341,25 @@ class SimulationResult:
         arrays = {name: getattr(self, name)[keep] for name in SIGNALS}
         e0 = self.energy[keep][0]
         arrays["energy"] = arrays["energy"] - e0
-        return SimulationResult(**arrays, metadata=dict(self.metadata))
+        return replace(self, **arrays, metadata=dict(self.metadata))
 
     # -- files ---------------------------------------------------------------------------
+    def run_info(self) -> dict[str, Any]:
+        """The typed facts of the run (:data:`RUN_FIELDS`) as plain JSON-able values."""
+        return {"vehicle": self.vehicle, "thruster_names": list(self.thruster_names),
+                "thrust_max": self.thrust_max.tolist(), "V_max": self.V_max.tolist(),
+                "allocator": self.allocator, "faults": [f.to_dict() for f in self.faults],
+                "waypoints": self.waypoints.tolist(), "health_estimator": self.health_estimator,
+                "wall_time_s": self.wall_time_s}
+
     def signal_info(self) -> dict[str, dict[str, Any]]:
         """Unit, column names and description of every signal (as written to JSON)."""
         names = list(self.thruster_names)
         info = {}
         for name, sig in SIGNALS.items():
             if sig.per == "dof":
-                cols = list(_TAU if name.startswith(("tau", "allocation")) else
-                            (_NU if name == "nu" else _ETA))
+                cols = list(DOF_NAMES if name.startswith(("tau", "allocation")) else
+                            (NU_NAMES if name == "nu" else ETA_NAMES))
             elif sig.per == "thruster":
                 cols = names
             else:
@@ -277,6 +387,7 @@ class SimulationResult:
         doc = {
             "format": RESULT_FORMAT,
             "version": RESULT_VERSION,
+            "run": self.run_info(),
             "metadata": self.metadata,
             "metrics": self.metrics(),
             "signals": self.signal_info(),
@@ -310,22 +421,44 @@ class SimulationResult:
         if doc.get("format") != RESULT_FORMAT:
             raise ParameterError(f"{js}: not an auvctl simulation result (format "
                                  f"{doc.get('format')!r}, expected {RESULT_FORMAT!r})")
-        if doc.get("version") != RESULT_VERSION:
-            raise ParameterError(f"{js}: result version {doc.get('version')!r}; this auvctl "
-                                 f"reads version {RESULT_VERSION}")
+        version = doc.get("version")
+        if version not in (1, RESULT_VERSION):
+            raise ParameterError(f"{js}: result version {version!r}; this auvctl reads "
+                                 f"versions 1 and {RESULT_VERSION}")
+        metadata = dict(doc.get("metadata", {}))
+        try:
+            run = doc["run"] if version == RESULT_VERSION else _run_from_v1(metadata)
+            typed = {
+                "vehicle": str(run.get("vehicle", "")),
+                "thruster_names": tuple(run.get("thruster_names") or ()),
+                "thrust_max": np.array(run.get("thrust_max") or [], dtype=float),
+                "V_max": np.array(run.get("V_max") or [], dtype=float),
+                "allocator": str(run.get("allocator", "")),
+                "faults": tuple(FaultRecord.from_dict(f) for f in run.get("faults") or ()),
+                "waypoints": np.array(run.get("waypoints") or np.zeros((0, 3)), dtype=float),
+                "health_estimator": str(run.get("health_estimator", "")),
+                "wall_time_s": (None if run.get("wall_time_s") is None
+                                else float(run["wall_time_s"])),
+            }
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ParameterError(f"{js}: malformed run record ({type(exc).__name__}: {exc}); "
+                                 f"expected the fields {', '.join(RUN_FIELDS)}") from exc
         with np.load(npz, allow_pickle=False) as data:
             missing = [name for name in SIGNALS if name not in data]
             if missing:
                 raise ParameterError(f"{npz}: missing signal(s) {', '.join(missing)}")
             arrays = {name: np.array(data[name]) for name in SIGNALS}
-        return cls(**arrays, metadata=doc.get("metadata", {}))
+        try:
+            return cls(**arrays, **typed, metadata=metadata)
+        except InputError as exc:
+            raise ParameterError(f"{js}: {exc}") from exc
 
     def columns(self) -> dict[str, NDArray]:
         """Every scalar series keyed by its CSV column name (with unit)."""
         cols: dict[str, NDArray] = {"t_s": self.t}
-        for prefix, arr, labels, units in (("", self.eta, _ETA, _ETA_UNITS),
-                                           ("ref_", self.eta_ref, _ETA, _ETA_UNITS),
-                                           ("", self.nu, _NU, _NU_UNITS)):
+        for prefix, arr, labels, units in (("", self.eta, ETA_NAMES, ETA_UNITS),
+                                           ("ref_", self.eta_ref, ETA_NAMES, ETA_UNITS),
+                                           ("", self.nu, NU_NAMES, NU_UNITS)):
             for j, (lab, unit) in enumerate(zip(labels, units, strict=True)):
                 if prefix == "ref_" and lab == "phi":
                     continue
@@ -336,7 +469,7 @@ class SimulationResult:
                 cols[f"{short}_{tn}" + (f"_{_unit_tag(unit)}" if unit else "")] = arr[:, i]
         for name, tag in _CSV_DOF.items():
             arr = getattr(self, name)
-            for j, (lab, unit) in enumerate(zip(_TAU, _TAU_UNITS, strict=True)):
+            for j, (lab, unit) in enumerate(zip(DOF_NAMES, DOF_UNITS, strict=True)):
                 cols[f"{lab}_{tag}_{_unit_tag(unit)}"] = arr[:, j]
         cols["energy_J"] = self.energy
         cols["solve_time_s"] = self.solve_time
@@ -355,3 +488,17 @@ class SimulationResult:
                 w.writerow([(f"{c[k]:.9g}" if c.dtype.kind == "f" else
                              (int(c[k]) if c.dtype.kind == "b" else c[k])) for c in data])
         return path
+
+
+def _run_from_v1(metadata: dict[str, Any]) -> dict[str, Any]:
+    """The typed run facts of a version-1 file, taken out of its ``metadata``."""
+    run = {"vehicle": metadata.pop("vehicle", ""),
+           "thruster_names": metadata.pop("thruster_names", None),
+           "thrust_max": metadata.pop("thrust_max_N", None),
+           "V_max": metadata.pop("V_max_V", None),
+           "allocator": metadata.pop("allocator", ""),
+           "faults": metadata.pop("faults", None),
+           "health_estimator": metadata.pop("health_estimator", ""),
+           "wall_time_s": metadata.pop("wall_time_s", None)}
+    run["waypoints"] = (metadata.get("path") or {}).get("waypoints_m")
+    return run

@@ -215,12 +215,12 @@ def parse_override(text: str) -> tuple[list[str | int], Any]:
         If there is no ``=`` or the key is empty.
     """
     if "=" not in text:
-        raise ParameterError(f"--set {text!r}: expected key=value, e.g. controller.k_v=500")
+        raise ParameterError(f"override {text!r}: expected key=value, e.g. controller.k_v=500")
     key, raw = text.split("=", 1)
     key = key.strip().replace("[", ".").replace("]", "")
     parts = key.split(".")
     if not key or any(not p for p in parts):
-        raise ParameterError(f"--set {text!r}: expected a dotted key such as controller.k_v")
+        raise ParameterError(f"override {text!r}: expected a dotted key such as controller.k_v")
     keys: list[str | int] = [int(p) if p.isdigit() else p for p in parts]
     raw = raw.strip()
     try:
@@ -257,7 +257,7 @@ def apply_overrides(data: dict[str, Any], overrides: Iterable[str]) -> dict[str,
             where = ".".join(str(x) for x in keys[: depth + 1])
             if isinstance(node, list):
                 if not isinstance(k, int) or not 0 <= k < len(node):
-                    raise ParameterError(f"--set {text}: {where}: expected an index "
+                    raise ParameterError(f"override {text!r}: {where}: expected an index "
                                          f"0..{len(node) - 1} into a list of {len(node)}")
                 if last:
                     node[k] = value
@@ -270,7 +270,7 @@ def apply_overrides(data: dict[str, Any], overrides: Iterable[str]) -> dict[str,
                 else:
                     node = node.setdefault(k, {})
             else:
-                raise ParameterError(f"--set {text}: "
+                raise ParameterError(f"override {text!r}: "
                                      f"{'.'.join(str(x) for x in keys[:depth])} is a value, "
                                      "not a table")
     return doc
@@ -306,7 +306,7 @@ def load_scenario(name_or_path: str | Path, overrides: Iterable[str] = ()) -> Sc
     path = resolve_file("scenarios", name_or_path)
     overrides = tuple(overrides)
     data = apply_overrides(read_toml(path), overrides)
-    source = path.name + (" (with --set " + ", ".join(overrides) + ")" if overrides else "")
+    source = path.name + (" (with override " + ", ".join(overrides) + ")" if overrides else "")
     return parse_scenario(data, source_name=source, base_dir=path.parent, file=str(path),
                           overrides=overrides)
 

@@ -20,12 +20,12 @@ Integration (``integrator="zoh-exact"``, the default)
 The rotor time constant is about 0.05 s, the vehicle's are seconds (and its lightly damped
 roll oscillation has a period of 1.1 s). Two facts make the stiff part cheap and exact:
 
-- with the water's advance speed neglected (MODEL.md section 4), the rotor dynamics do not
+- with the water's advance speed neglected (paper Eqs. 7-8), the rotor dynamics do not
   depend on the vehicle state at all, and
 - under a held voltage each rotor obeys a scalar Riccati equation,
   ``dn/dt = a V - b n - c |n| n``, whose solution is known in closed form
-  (:func:`rotor_speed_zoh`; exponential form when the discriminant is positive, tangent form
-  otherwise, split where ``n`` crosses zero).
+  (:func:`auvctl.thruster.rotor_speed_zoh`; exponential form when the discriminant is
+  positive, tangent form otherwise, split where ``n`` crosses zero).
 
 So the rotor speeds -- hence the thrust ``tau(t)`` over the interval -- are evaluated
 exactly, and only the non-stiff vehicle equations are integrated, by the classical 4th-order
@@ -72,11 +72,15 @@ from .faults import (
 )
 from .guidance import WaypointPath
 from .params import Vehicle
-from .results import SimulationResult
+from .results import FaultRecord, SimulationResult
 from .thruster import (
+    TWO_PI,
+    armature_current,
     electrical_power,
     motor_torque,
+    per_thruster,
     propeller_torque,
+    rotor_speed_zoh,
     thrust,
     thrust_bounds,
 )
@@ -85,7 +89,6 @@ from .vehicle import VehicleModel
 __all__ = [
     "SimulationOptions",
     "simulate",
-    "rotor_speed_zoh",
     "INTEGRATORS",
     "DEFAULT_CONTROL_RATE",
 ]
@@ -101,9 +104,6 @@ INTEGRATORS: tuple[str, ...] = ("zoh-exact", "solve_ivp")
 #: for AUV autopilots (and DVL updates). The ZOH then adds about h/2 = 0.05 s of delay,
 #: comparable to the thruster's own lag.
 DEFAULT_CONTROL_RATE = 10.0
-
-_TWO_PI = 2.0 * math.pi
-
 
 @dataclass(frozen=True)
 class SimulationOptions:
@@ -153,99 +153,6 @@ class SimulationOptions:
                   or not math.isfinite(value) or value <= 0):
                 raise ParameterError(f"{f.name}: expected a positive finite number, got "
                                      f"{value!r}")
-
-
-# ---------------------------------------------------------------------------------------
-# Rotor dynamics under a held voltage: closed form
-# ---------------------------------------------------------------------------------------
-def _m_branch(m0: float, u: float, b: float, c: float, t: NDArray) -> NDArray:
-    """``m(t)`` for ``dm/dt = u - b m - c m^2``, ``m(0) = m0 >= 0``, while ``m >= 0``."""
-    D = b * b + 4.0 * c * u
-    if D > 0.0:
-        k = math.sqrt(D)
-        m1 = 2.0 * u / (b + k)  # equilibrium, written without cancellation (valid for c = 0)
-        d0 = m0 - m1
-        return m1 + d0 * k * np.exp(-k * t) / (k - c * d0 * np.expm1(-k * t))
-    # D <= 0 (needs u < 0 and c > 0): y = m + b/2c obeys dy/dt = -c (y^2 + w^2).
-    w = math.sqrt(-D) / (2.0 * c)
-    y0 = m0 + b / (2.0 * c)
-    y = y0 / (1.0 + c * y0 * t) if w == 0.0 else w * np.tan(math.atan(y0 / w) - c * w * t)
-    return y - b / (2.0 * c)
-
-
-def _time_to_zero(m0: float, u: float, b: float, c: float) -> float:
-    """Time at which ``m`` of :func:`_m_branch` reaches 0 (needs ``u < 0 < m0``) [s]."""
-    D = b * b + 4.0 * c * u
-    if D > 0.0:
-        k = math.sqrt(D)
-        m1 = 2.0 * u / (b + k)  # < 0
-        d0 = m0 - m1
-        return -math.log(-m1 * (k + c * d0) / (d0 * (k - c * m1))) / k
-    w = math.sqrt(-D) / (2.0 * c)
-    y0 = m0 + b / (2.0 * c)
-    yz = b / (2.0 * c)
-    if w == 0.0:
-        return 1.0 / (c * yz) - 1.0 / (c * y0)
-    return (math.atan(y0 / w) - math.atan(yz / w)) / (c * w)
-
-
-def rotor_speed_zoh(
-    n0: ArrayLike, V: ArrayLike, t: ArrayLike, a: ArrayLike, b: ArrayLike, c: ArrayLike
-) -> NDArray[np.float64]:
-    """Exact rotor speeds under held voltages: the solution of ``dn/dt = a V - b n - c |n| n``.
-
-    This is Eq. 11 of the paper with Eqs. 8, 10 and 12 substituted
-    (``a = Km / (2 pi Jp Ra)``, ``b = Km^2 / (Jp Ra)``, ``c = Qnn / (2 pi Jp)``; see
-    :meth:`auvctl.faults.ThrusterCondition.rotor_coefficients`). On a branch of constant
-    sign ``s`` of ``n``, ``m = |n|`` obeys the Riccati equation ``dm/dt = u - b m - c m^2``
-    with ``u = s a V``. With ``D = b^2 + 4 c u > 0`` and ``k = sqrt(D)`` the distance to the
-    equilibrium ``m1 = 2 u / (b + k)`` obeys a Bernoulli equation, so
-    ``m(t) = m1 + d0 k e^{-kt} / (k + c d0 (1 - e^{-kt}))`` with ``d0 = m0 - m1``; for
-    ``D <= 0`` the tangent form applies. When ``u < 0`` the speed reaches zero in finite
-    time; the solution continues on the other branch from ``n = 0``.
-
-    Parameters
-    ----------
-    n0 : (m,) array_like
-        Speeds at ``t = 0`` [rps].
-    V : (m,) array_like
-        Held voltages [V].
-    t : (k,) array_like
-        Times since the start of the hold, ``>= 0`` [s].
-    a, b, c : (m,) array_like
-        Coefficients [rps/(V s)], [1/s], [1/rps]; ``b > 0``, ``c >= 0``.
-
-    Returns
-    -------
-    (m, k) ndarray
-        ``n(t)`` [rps].
-    """
-    n0 = np.asarray(n0, dtype=float)
-    V = np.asarray(V, dtype=float)
-    t = np.asarray(t, dtype=float)
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    c = np.asarray(c, dtype=float)
-    s = np.where(n0 != 0.0, np.sign(n0), np.sign(V))
-    m0 = np.abs(n0)
-    u = s * a * V
-    cross = (u < 0.0) & (m0 > 0.0)
-    # Vectorised common case: no zero crossing, so D = b^2 + 4 c u >= b^2 > 0.
-    u_safe = np.where(cross, 0.0, u)
-    k = np.sqrt(b * b + 4.0 * c * u_safe)
-    m1 = 2.0 * u_safe / (b + k)
-    d0 = m0 - m1
-    kt = k[:, None] * t[None, :]
-    m = m1[:, None] + (d0 * k)[:, None] * np.exp(-kt) / (
-        k[:, None] - (c * d0)[:, None] * np.expm1(-kt))
-    out = s[:, None] * m
-    for i in np.flatnonzero(cross):  # rare: the voltage reverses the rotor
-        tz = _time_to_zero(m0[i], u[i], b[i], c[i])
-        before = t <= tz
-        out[i, before] = s[i] * _m_branch(m0[i], u[i], b[i], c[i], t[before])
-        if not np.all(before):
-            out[i, ~before] = -s[i] * _m_branch(0.0, -u[i], b[i], c[i], t[~before] - tz)
-    return out
 
 
 # ---------------------------------------------------------------------------------------
@@ -339,12 +246,9 @@ class _Plant:
         self.a, self.b, self.c = condition.rotor_coefficients(p)
         self.jammed = condition.jammed
         self.any_jammed = bool(np.any(condition.jammed))
-        self.thrust_gain = condition.thrust_scale * np.broadcast_to(
-            np.asarray(p.Tnn, float), (m,))
+        self.thrust_gain = condition.thrust_scale * per_thruster(p.Tnn, m)
         self.torque_scale = condition.torque_scale
-        self.Km2pi = _TWO_PI * np.broadcast_to(np.asarray(p.Km, float), (m,))
-        self.Ra = np.broadcast_to(np.asarray(self.params_R.Ra, float), (m,))
-        self.two_pi_Jp = _TWO_PI * np.broadcast_to(np.asarray(p.Jp, float), (m,))
+        self.two_pi_Jp = TWO_PI * per_thruster(p.Jp, m)
 
     def thrust(self, n: NDArray) -> NDArray:
         """Delivered thrust [N] for speeds ``n`` ((m,) or (m, k))."""
@@ -352,8 +256,11 @@ class _Plant:
         return g * np.abs(n) * n
 
     def current(self, n: NDArray, V: NDArray) -> NDArray:
-        """Armature current [A]."""
-        return (V - self.Km2pi * n) / self.Ra
+        """Armature current [A] (Eq. 10 with this condition's resistance) for speeds ``n``
+        and voltages ``V``, ``(m,)``; or speeds ``(m, k)`` under held ``(m,)`` voltages."""
+        if n.ndim == 1:
+            return armature_current(n, V, self.params_R)
+        return np.ascontiguousarray(armature_current(n.T, V, self.params_R).T)
 
     # -- reference path (solve_ivp): only the model functions of auvctl.thruster ----------
     def rotor_rhs(self, n: NDArray, V: NDArray) -> NDArray:
@@ -380,8 +287,7 @@ def _piece_zoh_exact(
         n_nodes[plant.jammed] = 0.0
     taus = (B @ plant.thrust(n_nodes)).T.tolist()
     # Electrical power at the nodes; RK4 on a pure quadrature is Simpson's rule.
-    P = np.sum(V[:, None] * (V[:, None] - plant.Km2pi[:, None] * n_nodes)
-               / plant.Ra[:, None], axis=0)
+    P = np.sum(V[:, None] * plant.current(n_nodes, V), axis=0)
     energy = float(h / 6.0 * np.sum(P[0:-1:2] + 4.0 * P[1::2] + P[2::2]))
     hh, h6 = 0.5 * h, h / 6.0
     for j in range(steps):
@@ -558,7 +464,7 @@ def simulate(
     model = VehicleModel(vehicle)
     B = model.B
     f = _vehicle_rhs_scalar(model, current)
-    V_max = np.broadcast_to(np.asarray(vehicle.thruster_params.V_max, float), (m,))
+    V_max = per_thruster(vehicle.thruster_params.V_max, m)
 
     # Epochs of constant true condition, and the plant for each.
     change_times = [tc for tc in faults.change_times() if t0 < tc < t_end]
@@ -660,11 +566,6 @@ def simulate(
 
     wall = time.perf_counter() - wall0
     meta: dict[str, Any] = {
-        "vehicle": vehicle.name,
-        "thruster_names": list(vehicle.thruster_names),
-        "thrust_max_N": thrust_bounds(vehicle.thruster_params)[1].tolist(),
-        "V_max_V": V_max.tolist(),
-        "allocator": allocator.method,
         "integrator": options.integrator,
         "substeps": options.substeps,
         "control_rate_hz": options.control_rate,
@@ -672,17 +573,19 @@ def simulate(
         "t0_s": t0,
         "ocean_current_ned_m_s": current.tolist(),
         "gains": {fl.name: getattr(gains, fl.name) for fl in fields(gains)},
-        "path": {"waypoints_m": path.waypoints.tolist(), "speed_m_s": path.speed,
-                 "holds_s": path.holds.tolist(), "heading_rad": path.heading,
-                 "start_time_s": path.start_time},
-        "faults": [{"thruster": vehicle.thruster_names[fl.thruster], "time": fl.time,
-                    "kind": fl.kind, "options": dict(fl.options),
-                    "detection_delay": fl.detection_delay, "end_time": fl.end_time,
-                    "description": fl.describe(vehicle.thruster_names)}
-                   for fl in faults.faults],
-        "health_estimator": type(estimator).__name__,
-        "wall_time_s": wall,
+        "path": {"speed_m_s": path.speed, "holds_s": path.holds.tolist(),
+                 "heading_rad": path.heading, "start_time_s": path.start_time},
     }
     meta.update(metadata or {})
-    return SimulationResult(t=t_grid, eta_ref=eta_ref_all, allocation_status=np.array(statuses),
-                            metadata=meta, **rec)
+    names = vehicle.thruster_names
+    records = tuple(
+        FaultRecord(thruster=names[fl.thruster], time=fl.time, kind=fl.kind,
+                    options=dict(fl.options), detection_delay=fl.detection_delay,
+                    end_time=fl.end_time, description=fl.describe(names))
+        for fl in faults.faults)
+    return SimulationResult(
+        t=t_grid, eta_ref=eta_ref_all, allocation_status=np.array(statuses), **rec,
+        vehicle=vehicle.name, thruster_names=tuple(names),
+        thrust_max=thrust_bounds(vehicle.thruster_params)[1], V_max=V_max.copy(),
+        allocator=allocator.method, faults=records, waypoints=path.waypoints,
+        health_estimator=type(estimator).__name__, wall_time_s=wall, metadata=meta)

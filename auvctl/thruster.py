@@ -1,4 +1,9 @@
-"""DC-motor + propeller thruster model (MODEL.md section 4; paper Eqs. 4-13).
+"""Thruster rotor physics: the DC-motor + propeller model (docs/model.rst; paper Eqs. 4-13).
+
+This module is the one place where the rotor equations are written: armature current,
+torques, thrust, power, the rotor right-hand side, its steady-state maps and bounds, its
+coefficients under a fault condition, and its solution over an interval of held voltage
+(exact, :func:`rotor_speed_zoh`; or by RK4, :func:`rotor_step`).
 
 Every function is vectorised over thrusters: the parameters in :class:`ThrusterParams` may be
 scalars or ``(m,)`` arrays, and ``n`` and ``V`` broadcast against them. Units: propeller speed
@@ -10,7 +15,8 @@ Model, with armature inductance neglected and the advance speed of the water neg
 
 - thrust ``T = Tnn |n| n`` (Eq. 7) and propeller torque ``Q = Qnn |n| n`` (Eq. 8);
 - armature current ``i_a = (V - 2 pi Km n) / Ra`` (Eq. 10), motor torque ``Tm = Km i_a`` (Eq. 12);
-- rotor dynamics ``2 pi Jp dn/dt = Tm - Q`` (Eq. 11).
+- rotor dynamics ``2 pi Jp dn/dt = Tm - Q`` (Eq. 11), i.e. ``dn/dt = a V - b n - c |n| n``
+  with the coefficients of :func:`rotor_coefficients`.
 
 References
 ----------
@@ -20,6 +26,7 @@ an AUV", Eqs. 4-13 and Table I. Healey et al. (1995); Whitcomb & Yoerger (1995).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -42,9 +49,33 @@ __all__ = [
     "voltage_to_thrust",
     "thrust_bounds",
     "time_constant",
+    "rotor_coefficients",
+    "rotor_speed_zoh",
+    "rotor_step",
+    "per_thruster",
+    "TWO_PI",
 ]
 
+#: ``2 pi`` [rad/rev]: speeds are in rev/s, the motor equations in rad/s.
 TWO_PI = 2.0 * np.pi
+
+
+def per_thruster(x: ArrayLike, m: int) -> NDArray[np.float64]:
+    """A scalar or ``(m,)`` parameter as a read-only ``(m,)`` float array (one per thruster).
+
+    Parameters
+    ----------
+    x : float or (m,) array_like
+        A parameter such as a field of :class:`ThrusterParams`.
+    m : int
+        Number of thrusters.
+
+    Returns
+    -------
+    (m,) ndarray
+        A broadcast view; copy it (``np.array``) before writing.
+    """
+    return np.broadcast_to(np.asarray(x, dtype=float), (m,))
 
 
 @dataclass(frozen=True)
@@ -96,7 +127,7 @@ class ThrusterParams:
         idx = np.asarray(index)
         return ThrusterParams(
             **{
-                f.name: np.broadcast_to(getattr(self, f.name), (self.size,))[idx]
+                f.name: per_thruster(getattr(self, f.name), self.size)[idx]
                 for f in fields(self)
             }
         )
@@ -343,10 +374,11 @@ def thrust_bounds(
     T_min, T_max : (m,) ndarray
         Lower and upper thrust bounds [N]; symmetric because the model is odd in ``n``.
     """
-    V_lim = np.broadcast_to(np.asarray(p.V_max if V_limit is None else V_limit, float), (p.size,))
-    if np.any(V_lim < 0) or not np.all(np.isfinite(V_lim)):
-        raise InputError(f"V_limit [V]: expected non-negative finite values, got {V_lim.tolist()}")
-    T_max = voltage_to_thrust(V_lim, p) * np.ones(p.size)
+    V_limit = per_thruster(p.V_max if V_limit is None else V_limit, p.size)
+    if np.any(V_limit < 0) or not np.all(np.isfinite(V_limit)):
+        raise InputError(f"V_limit [V]: expected non-negative finite values, got "
+                         f"{V_limit.tolist()}")
+    T_max = voltage_to_thrust(V_limit, p) * np.ones(p.size)
     return -T_max, T_max
 
 
@@ -370,3 +402,181 @@ def time_constant(n0: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
     """
     n0 = np.asarray(n0, dtype=float)
     return TWO_PI * p.Jp / (TWO_PI * p.Km**2 / p.Ra + 2.0 * p.Qnn * np.abs(n0))
+
+
+def rotor_coefficients(
+    p: ThrusterParams, m: int, resistance_scale: ArrayLike = 1.0, torque_scale: ArrayLike = 1.0
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Coefficients of the rotor ODE ``dn/dt = a V - b n - c |n| n`` per thruster.
+
+    Eq. 11 divided by ``2 pi Jp``, with Eqs. 8, 10 and 12 substituted and the armature
+    resistance scaled by ``s_R`` and the load torque by ``s_Q`` (a fault condition,
+    :class:`auvctl.faults.ThrusterCondition`): ``a = Km / (2 pi Jp s_R Ra)`` [rps/(s V)],
+    ``b = Km^2 / (Jp s_R Ra)`` [1/s], ``c = s_Q Qnn / (2 pi Jp)`` [1/rps].
+
+    Parameters
+    ----------
+    p : ThrusterParams
+        Nominal thruster parameters (scalars or ``(m,)`` arrays).
+    m : int
+        Number of thrusters.
+    resistance_scale, torque_scale : float or (m,) array_like, default 1
+        Factors ``s_R`` on ``Ra`` and ``s_Q`` on ``Qnn`` [-].
+
+    Returns
+    -------
+    a, b, c : (m,) ndarray
+    """
+    Ra = per_thruster(p.Ra, m) * resistance_scale
+    Km, Jp, Qnn = per_thruster(p.Km, m), per_thruster(p.Jp, m), per_thruster(p.Qnn, m)
+    a = Km / (TWO_PI * Jp * Ra)
+    b = Km**2 / (Jp * Ra)
+    c = torque_scale * Qnn / (TWO_PI * Jp)
+    return a, b, c
+
+
+# ---------------------------------------------------------------------------------------
+# Rotor speed over an interval of held voltage
+# ---------------------------------------------------------------------------------------
+def _m_branch(m0: float, u: float, b: float, c: float, t: NDArray) -> NDArray:
+    """``m(t)`` for ``dm/dt = u - b m - c m^2``, ``m(0) = m0 >= 0``, while ``m >= 0``."""
+    D = b * b + 4.0 * c * u
+    if D > 0.0:
+        k = math.sqrt(D)
+        m1 = 2.0 * u / (b + k)  # equilibrium, written without cancellation (valid for c = 0)
+        d0 = m0 - m1
+        return m1 + d0 * k * np.exp(-k * t) / (k - c * d0 * np.expm1(-k * t))
+    # D <= 0 (needs u < 0 and c > 0): y = m + b/2c obeys dy/dt = -c (y^2 + w^2).
+    w = math.sqrt(-D) / (2.0 * c)
+    y0 = m0 + b / (2.0 * c)
+    y = y0 / (1.0 + c * y0 * t) if w == 0.0 else w * np.tan(math.atan(y0 / w) - c * w * t)
+    return y - b / (2.0 * c)
+
+
+def _time_to_zero(m0: float, u: float, b: float, c: float) -> float:
+    """Time at which ``m`` of :func:`_m_branch` reaches 0 (needs ``u < 0 < m0``) [s]."""
+    D = b * b + 4.0 * c * u
+    if D > 0.0:
+        k = math.sqrt(D)
+        m1 = 2.0 * u / (b + k)  # < 0
+        d0 = m0 - m1
+        return -math.log(-m1 * (k + c * d0) / (d0 * (k - c * m1))) / k
+    w = math.sqrt(-D) / (2.0 * c)
+    y0 = m0 + b / (2.0 * c)
+    yz = b / (2.0 * c)
+    if w == 0.0:
+        return 1.0 / (c * yz) - 1.0 / (c * y0)
+    return (math.atan(y0 / w) - math.atan(yz / w)) / (c * w)
+
+
+def rotor_speed_zoh(
+    n0: ArrayLike, V: ArrayLike, t: ArrayLike, a: ArrayLike, b: ArrayLike, c: ArrayLike
+) -> NDArray[np.float64]:
+    """Exact rotor speeds under held voltages: the solution of ``dn/dt = a V - b n - c |n| n``.
+
+    This is Eq. 11 of the paper with Eqs. 8, 10 and 12 substituted
+    (``a = Km / (2 pi Jp Ra)``, ``b = Km^2 / (Jp Ra)``, ``c = Qnn / (2 pi Jp)``; see
+    :func:`rotor_coefficients`). On a branch of constant
+    sign ``s`` of ``n``, ``m = |n|`` obeys the Riccati equation ``dm/dt = u - b m - c m^2``
+    with ``u = s a V``. With ``D = b^2 + 4 c u > 0`` and ``k = sqrt(D)`` the distance to the
+    equilibrium ``m1 = 2 u / (b + k)`` obeys a Bernoulli equation, so
+    ``m(t) = m1 + d0 k e^{-kt} / (k + c d0 (1 - e^{-kt}))`` with ``d0 = m0 - m1``; for
+    ``D <= 0`` the tangent form applies. When ``u < 0`` the speed reaches zero in finite
+    time; the solution continues on the other branch from ``n = 0``.
+
+    Parameters
+    ----------
+    n0 : (m,) array_like
+        Speeds at ``t = 0`` [rps].
+    V : (m,) array_like
+        Held voltages [V].
+    t : (k,) array_like
+        Times since the start of the hold, ``>= 0`` [s].
+    a, b, c : (m,) array_like
+        Coefficients [rps/(V s)], [1/s], [1/rps]; ``b > 0``, ``c >= 0``.
+
+    Returns
+    -------
+    (m, k) ndarray
+        ``n(t)`` [rps].
+    """
+    n0 = np.asarray(n0, dtype=float)
+    V = np.asarray(V, dtype=float)
+    t = np.asarray(t, dtype=float)
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    c = np.asarray(c, dtype=float)
+    s = np.where(n0 != 0.0, np.sign(n0), np.sign(V))
+    m0 = np.abs(n0)
+    u = s * a * V
+    cross = (u < 0.0) & (m0 > 0.0)
+    # Vectorised common case: no zero crossing, so D = b^2 + 4 c u >= b^2 > 0.
+    u_safe = np.where(cross, 0.0, u)
+    k = np.sqrt(b * b + 4.0 * c * u_safe)
+    m1 = 2.0 * u_safe / (b + k)
+    d0 = m0 - m1
+    kt = k[:, None] * t[None, :]
+    m = m1[:, None] + (d0 * k)[:, None] * np.exp(-kt) / (
+        k[:, None] - (c * d0)[:, None] * np.expm1(-kt))
+    out = s[:, None] * m
+    for i in np.flatnonzero(cross):  # rare: the voltage reverses the rotor
+        tz = _time_to_zero(m0[i], u[i], b[i], c[i])
+        before = t <= tz
+        out[i, before] = s[i] * _m_branch(m0[i], u[i], b[i], c[i], t[before])
+        if not np.all(before):
+            out[i, ~before] = -s[i] * _m_branch(0.0, -u[i], b[i], c[i], t[~before] - tz)
+    return out
+
+
+def rotor_step(
+    n: NDArray[np.float64],
+    V: NDArray[np.float64],
+    coefficients: tuple[NDArray, NDArray, NDArray],
+    dt: float,
+    jammed: NDArray[np.bool_] | None = None,
+    max_step: float = 0.005,
+) -> NDArray[np.float64]:
+    """Advance the rotor speeds over ``dt`` under constant voltages (RK4 sub-steps).
+
+    Integrates ``dn/dt = a V - b n - c |n| n`` (Eq. 11 divided by ``2 pi Jp``), with the
+    coefficients of :func:`rotor_coefficients`.
+
+    Parameters
+    ----------
+    n : (m,) ndarray
+        Speeds at the start [rps].
+    V : (m,) ndarray
+        Voltages held over the step [V].
+    coefficients : tuple of three (m,) ndarray
+        ``a`` [rps/(s V)], ``b`` [1/s], ``c`` [1/rps].
+    dt : float
+        Step [s].
+    jammed : (m,) bool ndarray, optional
+        Rotors held at ``n = 0``.
+    max_step : float, default 0.005
+        Largest RK4 sub-step [s]; the nominal rotor's time constant at rest is
+        ``Jp Ra / Km^2 = 0.055 s``, so 5 ms keeps the RK4 error below 1e-6 of the speed.
+
+    Returns
+    -------
+    (m,) ndarray
+        Speeds at the end [rps].
+    """
+    a, b, c = coefficients
+    aV = a * V
+    k = max(1, math.ceil(dt / max_step - 1e-9))
+    h = dt / k
+    x = np.array(n, dtype=float)
+
+    def f(y: NDArray) -> NDArray:
+        return aV - b * y - c * np.abs(y) * y
+
+    for _ in range(k):
+        k1 = f(x)
+        k2 = f(x + 0.5 * h * k1)
+        k3 = f(x + 0.5 * h * k2)
+        k4 = f(x + h * k3)
+        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    if jammed is not None:
+        x = np.where(jammed, 0.0, x)
+    return x

@@ -1,4 +1,4 @@
-"""Fossen 6-DOF vehicle dynamics (MODEL.md section 3; paper Eq. 3).
+"""Fossen 6-DOF vehicle dynamics (paper Eq. 3; docs/model.rst, 'Vehicle dynamics').
 
 ``M nu_dot + C(nu) nu + D(nu) nu + g(eta) = tau`` with ``M = M_RB + M_A``, and the thruster
 configuration matrix ``B`` with ``tau = B T`` (paper Eq. 14), built from each thruster's
@@ -22,7 +22,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._validate import as_vector
-from .kinematics import jacobian, rotation_matrix
+from .kinematics import DOF_NAMES, DOF_UNITS, jacobian, skew
+from .mass import added_mass_matrix, rigid_body_mass_matrix
 from .params import Thruster, Vehicle
 
 __all__ = [
@@ -39,33 +40,12 @@ __all__ = [
     "DOF_UNITS",
 ]
 
-#: Names of the six generalised forces / degrees of freedom, in order.
-DOF_NAMES = ("X", "Y", "Z", "K", "M", "N")
-#: Units of the six generalised forces.
-DOF_UNITS = ("N", "N", "N", "N m", "N m", "N m")
-
-
-def skew(a: ArrayLike) -> NDArray[np.float64]:
-    """Skew-symmetric cross-product matrix ``S(a)`` with ``S(a) b = a x b``.
-
-    Parameters
-    ----------
-    a : (3,) array_like
-        Vector.
-
-    Returns
-    -------
-    (3, 3) ndarray
-    """
-    a1, a2, a3 = np.asarray(a, dtype=float)
-    return np.array([[0.0, -a3, a2], [a3, 0.0, -a1], [-a2, a1, 0.0]])
 
 
 def rigid_body_mass(vehicle: Vehicle) -> NDArray[np.float64]:
     """Rigid-body mass matrix about CO, ``M_RB`` (Fossen 2021, Eq. 3.44) [kg, kg m, kg m^2].
 
-    ``M_RB = [[m I, -m S(r_G)], [m S(r_G), I_G - m S(r_G)^2]]`` with ``I_G = diag(Ix, Iy, Iz)``
-    about the centre of gravity.
+    See :func:`auvctl.mass.rigid_body_mass_matrix`.
 
     Parameters
     ----------
@@ -76,18 +56,11 @@ def rigid_body_mass(vehicle: Vehicle) -> NDArray[np.float64]:
     -------
     (6, 6) ndarray
     """
-    m = vehicle.mass
-    S = skew(vehicle.r_G)
-    M = np.zeros((6, 6))
-    M[:3, :3] = m * np.eye(3)
-    M[:3, 3:] = -m * S
-    M[3:, :3] = m * S
-    M[3:, 3:] = np.diag(vehicle.inertia) - m * S @ S
-    return M
+    return rigid_body_mass_matrix(vehicle.mass, vehicle.inertia, vehicle.r_G)
 
 
 def added_mass(vehicle: Vehicle) -> NDArray[np.float64]:
-    """Added-mass matrix ``M_A = -diag(X_udot, ..., N_rdot)`` (MODEL.md section 3).
+    """Added-mass matrix ``M_A = -diag(X_udot, ..., N_rdot)`` (see :mod:`auvctl.mass`).
 
     Parameters
     ----------
@@ -98,7 +71,7 @@ def added_mass(vehicle: Vehicle) -> NDArray[np.float64]:
     -------
     (6, 6) ndarray
     """
-    return -np.diag(vehicle.added_mass)
+    return added_mass_matrix(vehicle.added_mass)
 
 
 def mass_matrix(vehicle: Vehicle) -> NDArray[np.float64]:
@@ -148,7 +121,7 @@ def coriolis_from_mass(M: NDArray[np.float64], nu: ArrayLike) -> NDArray[np.floa
 def damping_matrix(vehicle: Vehicle, nu: ArrayLike) -> NDArray[np.float64]:
     """Hydrodynamic damping matrix ``D(nu)`` (6, 6).
 
-    ``D(nu) = -diag(Xu, ..., Nr) - diag(Xuu |u|, ..., Nrr |r|)`` (MODEL.md section 3).
+    ``D(nu) = -diag(Xu, ..., Nr) - diag(Xuu |u|, ..., Nrr |r|)`` (paper Eq. 3).
 
     Parameters
     ----------
@@ -309,8 +282,3 @@ class VehicleModel:
         """Kinetic energy ``0.5 nu^T M nu`` including added mass [J]."""
         nu = as_vector(nu, 6, "nu [m/s, rad/s]")
         return 0.5 * float(nu @ self.M @ nu)
-
-    def body_to_ned(self, eta: ArrayLike) -> NDArray[np.float64]:
-        """Rotation ``J1`` from body to NED for pose ``eta`` (3, 3)."""
-        eta = as_vector(eta, 6, "eta [m, rad]")
-        return rotation_matrix(*eta[3:])

@@ -1,5 +1,4 @@
-"""Tests of the paper's closed forms, the fault-case table and the attainable set (issue 3,
-items 3-4)."""
+"""Tests of the paper's closed forms, the fault-case table and the attainable set."""
 
 import dataclasses
 
@@ -16,7 +15,7 @@ from auvctl.health import ThrusterHealth
 from auvctl.params import Thruster
 from auvctl.vehicle import configuration_matrix
 
-# MODEL.md section 5.
+# Paper Eqs. 14-17.
 A, B_, C = 0.47, 0.8, 0.63
 
 
@@ -135,7 +134,7 @@ def test_fault_table_has_64_rows(paper, cases):
 
 
 def test_fault_table_lost_and_coupled_dofs(cases):
-    # MODEL.md section 6 / issue 3: roll is never actuated (lost in every case);
+    # docs/model.rst, 'Allocation': roll is never actuated (lost in every case);
     assert all("K" in c.lost for c in cases)
     # failing T1 and T2 loses surge, failing T3 and T4 loses sway (Eqs. 21-22);
     c12 = find_case(cases, ["T1", "T2"])

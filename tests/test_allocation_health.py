@@ -1,4 +1,4 @@
-"""Tests of auvctl.health.ThrusterHealth (issue 3, item 1)."""
+"""Tests of auvctl.health.ThrusterHealth."""
 
 import numpy as np
 import pytest
@@ -15,7 +15,7 @@ def vehicle():
 def test_healthy_state(vehicle):
     h = ThrusterHealth.healthy(vehicle)
     np.testing.assert_array_equal(h.effectiveness, np.ones(6))
-    # 24 V is the paper's supply limit (MODEL.md section 4).
+    # 24 V is the paper's supply limit (paper Eq. 13).
     np.testing.assert_array_equal(h.V_limit, np.full(6, 24.0))
     assert not h.failed.any()
     assert h.working.all()

@@ -1,4 +1,4 @@
-"""Tests of the allocator interface and the pseudo-inverse allocators (issue 3, items 2-3)."""
+"""Tests of the allocator interface and the pseudo-inverse allocators."""
 
 import numpy as np
 import pytest
@@ -7,7 +7,7 @@ from auvctl import AllocationError, InputError, load_vehicle
 from auvctl.allocation import PseudoInverseAllocator, make_allocator, weighted_pinv
 from auvctl.health import ThrusterHealth
 
-# Geometry of the paper's vehicle, MODEL.md section 5 (typed in here on purpose, so that the
+# Geometry of the paper's vehicle, paper Eqs. 14-17 (typed in here on purpose, so that the
 # tests do not depend on the code that builds B from the vehicle file).
 A, B_, C = 0.47, 0.8, 0.63
 B_H = np.array([[1.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 1.0], [-A, A, B_, -B_]])
@@ -33,7 +33,7 @@ def pinv(vehicle):
 
 
 def test_t_max_reference():
-    # The paper's Figs. 4-5 show about +-80 N at +-24 V (MODEL.md section 4).
+    # The paper's Figs. 4-5 show about +-80 N at +-24 V (paper Figs. 4-5).
     assert 78.0 < t_max_24v() < 81.0
 
 
@@ -53,7 +53,7 @@ def test_healthy_equals_eq18_split_by_plane(pinv):
         tau = rng.uniform(-30, 30, 6)
         tau[3] = 0.0  # K is not actuated
         r = pinv.allocate(tau)
-        # Eq. 18 with W = I on the horizontal plane, B_V^-1 on the vertical (MODEL.md sec. 6).
+        # Eq. 18 with W = I on the horizontal plane, B_V^-1 on the vertical (paper Eq. 18).
         T_H = B_H.T @ np.linalg.solve(B_H @ B_H.T, tau[[0, 1, 5]])
         T_V = np.linalg.solve(B_V, tau[[2, 4]])
         # Round-off of a 6x6 pseudo-inverse vs a 3x3 solve: 1e-12 relative is ample.
@@ -121,7 +121,7 @@ def test_clip_and_scale(vehicle):
     assert 0 < s < 1
     # ... and at least one thruster sits exactly at its bound.
     assert np.isclose(np.max(np.abs(rs.thrust) / ub), 1.0, rtol=1e-12)
-    # Voltages at the bound are the 24 V limit (MODEL.md section 4).
+    # Voltages at the bound are the 24 V limit (paper Eq. 13).
     np.testing.assert_allclose(np.abs(rc.voltage[:2]), 24.0, rtol=1e-12)
 
 

@@ -1,6 +1,7 @@
-"""Property tests (hypothesis) of the allocators over random demands and fault sets (issue 3,
-"Must show"). Example counts are modest so the file runs in seconds; ``derandomize=True``
-makes every run draw the same examples."""
+"""Property tests (hypothesis) of the allocators over random demands and fault sets.
+
+Example counts are modest so the file runs in seconds; ``derandomize=True`` makes every run
+draw the same examples."""
 
 import numpy as np
 from hypothesis import assume, given, settings

@@ -1,4 +1,4 @@
-"""Tests of the QP allocators: cvxpy reference and DAQP fast solver (issue 3, item 3).
+"""Tests of the QP allocators: cvxpy reference and DAQP fast solver.
 
 Independent reference: for m <= 8 thrusters the box-constrained QP can be solved exactly by
 enumerating every active set (each variable at its lower bound, upper bound or free) and

@@ -182,7 +182,8 @@ def test_interrupted_campaign_resumes_without_redoing_runs(small, serial_rows, t
     assert len(first) == 5
     with open(tmp_path / "campaign.csv") as fh:
         assert len(list(csv.reader(fh))) == 6  # the table is saved on the way out
-    with pytest.raises(OutputExistsError, match="--resume"):
+    # The library says what to pass in Python; the CLI says --resume (test_cli_campaign).
+    with pytest.raises(OutputExistsError, match="resume=True"):
         run_campaign(small, tmp_path, workers=1)
     res = run_campaign(small, tmp_path, workers=1, resume=True)
     assert (res.resumed, res.ran) == (5, 7) and res.complete
@@ -231,6 +232,54 @@ def test_detector_health_in_a_campaign(tmp_path):
     assert dead["detections"].startswith("T1 dead at")
     assert 0 < dead["first_detection_delay_s"] <= 1.5 and dead["missed_detections"] == 0
     assert total["detections"] == "" and total["missed_detections"] == 1
+
+
+WEIGHTED = SCENARIO + """\
+[allocator]
+name = "pinv"
+dof_weights = [1, 1, 1, 1, 1, 0.1]
+"""
+
+
+def test_campaign_run_keeps_the_scenario_allocator_options(tmp_path):
+    from auvctl.scenario import load_scenario
+
+    # The base scenario weights yaw at 0.1 (Eq. 18's DOF weights); a one-run campaign
+    # over it (T1 and T3 failed at 5 s) must run exactly that scenario with those faults.
+    faults = "[[faults]]\nthruster = 'T1'\ntime = 5.0\n[[faults]]\nthruster = 'T3'\ntime = 5.0\n"
+    (tmp_path / "direct.toml").write_text(WEIGHTED + faults)
+    path = write(tmp_path, """\
+        name = "weighted"
+        scenario = "short.toml"
+        [faults]
+        sets = [["T1", "T3"]]
+        times = [5.0]
+        """, scenario=WEIGHTED)
+    campaign = load_campaign(path)
+    assert dict(campaign.runs[0].scenario.allocator_options) == {
+        "dof_weights": [1, 1, 1, 1, 1, 0.1]}
+    (row,) = run_campaign(campaign, tmp_path / "out", workers=1).rows
+    direct = load_scenario(tmp_path / "direct.toml").run().metrics()
+    unweighted = load_scenario(tmp_path / "direct.toml",
+                               ["allocator.dof_weights=[1, 1, 1, 1, 1, 1]"]).run().metrics()
+    # Same scenario, same code path, same process: equal to rounding (rtol 1e-12).
+    for column, metric in (("final_position_error_m", "final_position_error_m"),
+                           ("max_position_error_m", "max_position_error_norm_m"),
+                           ("max_abs_heading_error_rad", "max_abs_heading_error_rad"),
+                           ("saturated_time_s", "saturated_time_s"),
+                           ("energy_J", "energy_J")):
+        np.testing.assert_allclose(row[column], direct[metric], rtol=1e-12, atol=0)
+    # And the weight matters here, so dropping it would fail the test: giving up yaw
+    # (weight 0.1) the two remaining horizontal thrusters keep the path (final error ~4 mm);
+    # with unit weights they miss its end by ~0.64 m (test_serial_table).
+    assert row["final_position_error_m"] < 0.01 < 0.5 < unweighted["final_position_error_m"]
+
+
+def test_allocator_options_an_allocator_does_not_take_are_refused(tmp_path):
+    # closed-form takes only `weights`, not the base scenario's `dof_weights`.
+    path = write(tmp_path, CAMPAIGN.replace('"fast-qp"', '"closed-form"'), scenario=WEIGHTED)
+    with pytest.raises(ParameterError, match=r"axes\.allocators\[1\].*dof_weights.*closed-form"):
+        load_campaign(path)
 
 
 def test_perturb_vehicle(paper_vehicle):
@@ -286,6 +335,23 @@ def test_csv_table_round_trips(small, serial_rows, tmp_path):
     assert strip(back) == strip(serial_rows)
     with pytest.raises(ParameterError, match="not a campaign table"):
         read_table(tmp_path / "summary.csv")
+
+
+def test_run_row_record_round_trips(serial_rows):
+    from auvctl.campaign import RunRow
+
+    # Every row (the runs.jsonl form) is a RunRow's to_dict(): reading it back gives the
+    # same record, field by field, so a log written earlier resumes as it was.
+    for r in serial_rows:
+        assert list(r) == list(COLUMNS)
+        assert RunRow.from_dict(r).to_dict() == r
+    # The CSV form (strings) reads back typed.
+    cells = {k: "" if v is None else str(v) for k, v in serial_rows[0].items()}
+    assert RunRow.from_dict(cells).to_dict() == serial_rows[0]
+    with pytest.raises(ParameterError, match="unknown columns colour"):
+        RunRow.from_dict({**serial_rows[0], "colour": "red"})
+    with pytest.raises(ParameterError, match="n_faults: expected an integer"):
+        RunRow.from_dict({**cells, "n_faults": "two"})
 
 
 # -- command line -------------------------------------------------------------------------

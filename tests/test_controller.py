@@ -22,7 +22,7 @@ G = ControllerGains()
 
 
 def test_paper_gains_are_the_defaults():
-    # MODEL.md section 7: k_rho = k_theta = 0.5, k_v = k_w = 1000.
+    # Paper Eqs. 19-20: k_rho = k_theta = 0.5, k_v = k_w = 1000.
     assert (G.k_rho, G.k_theta, G.k_v, G.k_w) == (0.5, 0.5, 1000.0, 1000.0)
 
 

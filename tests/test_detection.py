@@ -17,17 +17,15 @@ from auvctl.detection import (
     CurrentFaultDetector,
     DetectorSettings,
     SensorNoise,
-    _cascade_gain,
     evaluate_detector,
-    expected_current_given_speed,
     operating_points,
-    rotor_step,
     run_detector,
     simulate_evaluation_run,
 )
+from auvctl.detection.detector import cascade_gain
 from auvctl.exceptions import InputError, ParameterError
 from auvctl.faults import ThrusterCondition
-from auvctl.thruster import armature_current, steady_speed
+from auvctl.thruster import armature_current, rotor_speed_zoh, rotor_step, steady_speed
 
 CRUISE = 25.0  # N per surge thruster at 1 m/s: (20 * 1 + 30 * 1^2) / 2 (paper damping)
 
@@ -56,17 +54,13 @@ def test_cascade_gain_matches_impulse_response():
         y1 += alpha * (x - y1)
         y2 += alpha * (y1 - y2)
         h.append(y2)
-    assert_allclose(_cascade_gain(alpha), math.sqrt(np.sum(np.square(h))), rtol=1e-10)
+    assert_allclose(cascade_gain(alpha), math.sqrt(np.sum(np.square(h))), rtol=1e-10)
 
 
 def test_rotor_step_reaches_steady_speed(p1):
     coef = ThrusterCondition.nominal(1).rotor_coefficients(p1)
     n = rotor_step(np.zeros(1), np.full(1, 24.0), coef, 2.0)  # 40 time constants
     assert_allclose(n, steady_speed(24.0, p1), rtol=1e-10)
-
-
-def test_expected_current_given_speed_is_eq10(p1):
-    assert_allclose(expected_current_given_speed(7.0, 20.0, p1), armature_current(7.0, 20.0, p1))
 
 
 def test_voltage_model_residual_is_zero_without_fault_or_noise(p1):
@@ -225,11 +219,9 @@ def test_bad_updates(p1):
 
 @pytest.mark.parametrize("n0, V", [(0.0, 24.0), (10.0, -24.0), (3.0, 8.0)])
 def test_rotor_step_matches_closed_form(p1, n0, V):
-    # RK4 at 5 ms against the exact held-voltage solution (auvctl.simulation.rotor_speed_zoh)
+    # RK4 at 5 ms against the exact held-voltage solution (auvctl.thruster.rotor_speed_zoh)
     # over one 0.1 s control interval, including a reversal: relative error < 1e-6 (measured
     # 3e-7 at worst; the docstring's claim).
-    from auvctl.simulation import rotor_speed_zoh
-
     coef = ThrusterCondition.nominal(1).rotor_coefficients(p1)
     x = rotor_step(np.array([n0]), np.array([V]), coef, 0.1, max_step=0.005)
     exact = rotor_speed_zoh([n0], [V], [0.1], *coef)[:, -1]

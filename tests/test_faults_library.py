@@ -114,7 +114,7 @@ def test_detection_not_the_oracle_reconfigures_and_the_path_is_completed(paper_v
     oracle = simulate(paper_vehicle, PATH, pinv, duration=40.0, faults=faults)
     blind = simulate(paper_vehicle, PATH, pinv, duration=40.0, faults=faults,
                      health_estimator=OracleHealthEstimator(FaultSchedule()))
-    assert res.metadata["health_estimator"] == "DetectorHealthEstimator"
+    assert res.health_estimator == "DetectorHealthEstimator"
     (d,) = det.detections
     assert d.thruster == 3 and d.kind == "dead"
     assert 4.0 < d.time <= 5.5

@@ -8,7 +8,7 @@ Qnn = 0.0604 N m/rps^2) in steady state at a fixed voltage V:
 so ``i = s_Q Qnn n^2 / Km`` with ``n`` the positive root of
 ``(s_R Ra s_Q Qnn / Km) n^2 + 2 pi Km n - V = 0``. Each test solves that by hand (with
 ``numpy.roots``, independent of :func:`auvctl.thruster.steady_speed`) and compares with the
-time-domain plant of :func:`auvctl.detection.simulate_thrusters` run to steady state.
+time-domain plant of :func:`auvctl.thruster_runs.simulate_thrusters` run to steady state.
 """
 
 from __future__ import annotations
@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from auvctl.detection import simulate_thrusters, steady_signature
+from auvctl.detection import steady_signature
+from auvctl.thruster_runs import simulate_thrusters
 
 RA, KM, QNN = 0.072, 0.362, 0.0604  # paper Table I
 V24 = 24.0

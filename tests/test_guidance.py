@@ -14,7 +14,7 @@ from auvctl.guidance import PAPER_WAYPOINTS, WaypointPath
 
 def test_paper_path_length_and_timing():
     path = WaypointPath(PAPER_WAYPOINTS, speed=0.06)
-    # 5 + 5 + sqrt(5^2 + 3^2) + 2 + 5 + 5 m (MODEL.md section 8), by hand.
+    # 5 + 5 + sqrt(5^2 + 3^2) + 2 + 5 + 5 m (paper Fig. 7), by hand.
     assert_allclose(path.length, 22.0 + math.sqrt(34.0), rtol=1e-14)
     assert_allclose(path.duration, path.length / 0.06, rtol=1e-14)
     # Arrival at each waypoint after its cumulative length / speed.

@@ -1,13 +1,14 @@
 """Linearised closed loop and controllability (auvctl.linear.loop, .controllability).
 
-Hand references: the paper's gains k_rho = k_theta = 0.5, k_v = k_w = 1000 (MODEL.md
-section 7), the mass and damping values of MODEL.md section 3, and the thruster lag at rest
-tau(0) = Jp Ra / Km^2 = 0.0549434 s.
+Hand references: the paper's gains k_rho = k_theta = 0.5, k_v = k_w = 1000 (paper
+Eqs. 19-20), the mass and damping values of the paper's section IV (docs/model.rst), and
+the thruster lag at rest tau(0) = Jp Ra / Km^2 = 0.0549434 s.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 import control as ct
 import numpy as np
@@ -24,6 +25,7 @@ from auvctl.linear.loop import (
     linearize_loop,
     loop_step_comparison,
     margins_from_response,
+    siso_response,
 )
 from auvctl.linear.vehicle import cruise_point, restoring_modes_table
 
@@ -152,6 +154,55 @@ def test_margins_from_response_nyquist_end():
     assert np.isinf(gm2)
 
 
+def _frd_and_ours(loop, channel, period):
+    # The grid LoopModel.margins uses, evaluated once, given to both margin routines.
+    L = loop.loop_transfer(channel, period)
+    w_top = np.pi / period if period is not None else 1e3
+    omega = np.logspace(-4, np.log10(w_top), 2000)
+    omega[-1] = w_top
+    H = siso_response(L, omega)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # FRD spline extrapolation warnings
+        frd = ct.stability_margins(ct.frd(H, omega, dt=L.dt) if period else ct.frd(H, omega))
+    return margins_from_response(omega, H, period is not None), frd, L
+
+
+@pytest.mark.parametrize("period", [None, 0.1])
+def test_margins_agree_with_python_control_frd(loop, period):
+    # control.stability_margins on the same frequency-response data (ct.frd, spline
+    # interpolated) finds the same crossings on the paper's loops, continuous and at 10 Hz.
+    # Measured: |d pm| <= 4.0e-4 deg, gain margin <= 3.3e-5 relative (our crossings are
+    # linear interpolations on the 2000-point grid; the spline is closer to the exact
+    # crossings, found by root finding, by 1e-8 deg); 1e-3 deg and 1e-4 leave a margin.
+    for i in controlled_channels(loop):
+        (gm, pm, wpc, wgc, sm), frd, _ = _frd_and_ours(loop, i, period)
+        assert pm == pytest.approx(frd[1], abs=1e-3)
+        assert wgc == pytest.approx(frd[4], rel=1e-4)
+        assert sm == pytest.approx(frd[2], rel=1e-4)
+        if period is None:
+            assert np.isinf(gm) and np.isinf(frd[0])  # phase never reaches -180 deg
+        else:
+            assert gm == pytest.approx(frd[0], rel=1e-4)
+            assert wpc == pytest.approx(frd[3], rel=1e-4)
+
+
+def test_frd_margins_miss_the_nyquist_phase_crossover(loop):
+    # Why margins_from_response is kept: at a 0.3 s period the surge loop's phase reaches
+    # -180 deg exactly at the Nyquist frequency (L is real there, Re L = -0.218), the end of
+    # the data. control.stability_margins on that FRD sees no crossing and reports an
+    # infinite gain margin; ours reports 1/0.218 = 4.586. The closed loop decides: scaling L
+    # by 0.95 gm keeps it stable, by 1.05 gm makes it unstable (poles inside/outside the
+    # unit circle), so the finite margin is the right one. 5 % brackets the margin well
+    # beyond its grid error (3e-5 relative, test above).
+    (gm, _, wpc, _, _), frd, L = _frd_and_ours(loop, 0, 0.3)
+    assert np.isinf(frd[0])
+    assert wpc == pytest.approx(np.pi / 0.3, rel=1e-12)  # the last grid point
+    assert gm == pytest.approx(4.586, rel=1e-3)  # measured 4.58615
+    for k, stable in ((0.95, True), (1.05, False)):
+        poles = ct.feedback(k * gm * L, 1).poles()
+        assert bool(np.all(np.abs(poles) < 1)) is stable
+
+
 # -- controllability ---------------------------------------------------------------------
 
 def test_controllable_subspace_simple():
@@ -165,7 +216,7 @@ def test_controllable_subspace_simple():
 
 @pytest.mark.parametrize("failed", [(), ("T1",), ("T2",), ("T3",), ("T4",), ("T5",)])
 def test_no_fault_or_single_fault_is_controllable(paper_vehicle, paper_model, failed):
-    # MODEL.md section 6: one horizontal fault leaves three thrusters for three DOFs; one
+    # docs/model.rst, 'Allocation': one horizontal fault leaves three thrusters for three DOFs; one
     # vertical fault couples Z and M, but pitch has restoring stiffness and heave has none,
     # so one input still reaches both.
     r = controllability(paper_vehicle, failed, model=paper_model)
@@ -173,7 +224,7 @@ def test_no_fault_or_single_fault_is_controllable(paper_vehicle, paper_model, fa
 
 
 def test_surge_lost_without_t1_t2(paper_vehicle, paper_model):
-    # MODEL.md section 6 (Eq. 22): surge is lost. Kalman: one uncontrollable mode, the x
+    # Paper Eq. 22: surge is lost. Kalman: one uncontrollable mode, the x
     # integrator at s = 0. The pitch moment still accelerates surge through m z_G, but
     # integrating the surge equation from rest to rest gives
     # M_uu du + M_uq dq + d_u dx = 0, so the net displacement cannot be changed.
@@ -187,7 +238,7 @@ def test_surge_lost_without_t1_t2(paper_vehicle, paper_model):
 
 
 def test_sway_and_roll_lost_without_t3_t4(paper_vehicle, paper_model, ):
-    # MODEL.md section 6 (Eq. 21): sway is lost, and with it roll, which no thruster moves
+    # Paper Eq. 21: sway is lost, and with it roll, which no thruster moves
     # directly (K = 0) and is reached only through the sway-roll mass coupling. The four
     # uncontrollable modes are the free sway-roll subsystem: the y integrator and the roots
     # of the cubic (M_vv s + d_v)(I s^2 + d s + k) - M_vp^2 s^3 of restoring_modes_table.

@@ -1,7 +1,7 @@
 """Linearised vehicle (auvctl.linear.vehicle): two linearisations against each other, hand
 derivations from the paper's parameters, and small-signal steps against the nonlinear model.
 
-Hand numbers (MODEL.md section 3): m = 390 kg, X_udot = -49.12, Y_vdot = Z_wdot = -311.52,
+Hand numbers (paper section IV): m = 390 kg, X_udot = -49.12, Y_vdot = Z_wdot = -311.52,
 M_qdot = N_rdot = -87.63, Ix = 26.34, Iy = Iz = 305.67, z_G = 0.15 m, z_B = -0.15 m,
 W = B = 390 * 9.8 N; Xu = -20, Yv = Zw = -200, Kp = -10, Mq = Nr = -200; Xuu = -30.
 """

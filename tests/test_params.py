@@ -20,7 +20,7 @@ PAPER_TOML = (resources.files("auvctl") / "data" / "vehicles" / "paper-auv.toml"
 def test_paper_vehicle_values(paper_vehicle):
     v = paper_vehicle
     assert v.mass == 390.0 and v.gravity == 9.8
-    assert v.buoyancy == pytest.approx(390 * 9.8)  # neutral by default (MODEL.md section 3)
+    assert v.buoyancy == pytest.approx(390 * 9.8)  # neutral by default (docs/model.rst, 'Vehicle dynamics')
     assert v.thruster_names == ("T1", "T2", "T3", "T4", "T5", "T6")
     assert np.allclose(v.thruster_params.Tnn, 0.78896)
     assert "paper-auv" in builtin_vehicles()

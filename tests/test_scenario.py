@@ -50,7 +50,7 @@ def test_builtin_scenarios_are_the_paper_cases():
     s1 = load_scenario("paper-case1")
     s2 = load_scenario("paper-case2")
     assert len(s1.faults) == 0
-    # MODEL.md section 8: T4 fails at 100 s, T1 at 200 s, known at once.
+    # Paper section IV, Case 2: T4 fails at 100 s, T1 at 200 s, known at once.
     assert [(f.thruster, f.time, f.kind, f.detection_delay) for f in s2.faults.faults] == [
         (3, 100.0, "total", 0.0), (0, 200.0, "total", 0.0)]
     for s in (s1, s2):
@@ -69,7 +69,7 @@ def case_runs():
 
 def test_case1_reproduces_what_the_paper_reports(case_runs):
     m = case_runs["paper-case1"].metrics()
-    # Paper section IV / MODEL.md section 8: no saturation, position errors within about
+    # Paper section IV, Case 1 (docs/model.rst, 'Scenarios'): no saturation, position errors within about
     # +-0.4 m, angles within about 1e-3 rad. Ours: 0.146 m (the ramp lag
     # U / k_rho + drag / (k_v k_rho) at U = 0.06 m/s) and 1.4e-3 rad (pitch spike at a corner).
     assert m["saturated_time_s"] == 0.0
@@ -216,7 +216,7 @@ def test_overrides_are_validated_like_the_file():
                                       "allocator.name=fast-qp", "duration=300"])
     assert s.gains.k_v == 500.0 and s.duration == 300.0 and s.allocator == "fast-qp"
     assert [f.time for f in s.faults.faults] == [100.0, 150.0]
-    with pytest.raises(ParameterError, match=r"with --set controller.k_v=nan\): controller"):
+    with pytest.raises(ParameterError, match=r"with override controller.k_v=nan\): controller"):
         load_scenario("paper-case2", ["controller.k_v=nan"])
     with pytest.raises(ParameterError, match="controler: unknown key.*did you mean"):
         load_scenario("paper-case2", ["controler.k_v=1"])
@@ -267,7 +267,7 @@ def test_cli_simulate_json_files_and_figures(tmp_path, capsys):
                  "error.png"):
         assert (out / name).is_file(), name
     back = SimulationResult.load(out / "result")
-    assert back.t[-1] == 30.0 and back.metadata["allocator"] == "fast-qp"
+    assert back.t[-1] == 30.0 and back.allocator == "fast-qp"
     # A second run into the same folder refuses without --overwrite.
     assert main(["simulate", "paper-case2", *SHORT_CASE2, "--out", str(out), "--json",
                  "--no-figures"]) == 2

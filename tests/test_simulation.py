@@ -31,10 +31,9 @@ from auvctl.results import SIGNALS, SimulationResult
 from auvctl.simulation import (
     SimulationOptions,
     _vehicle_rhs_scalar,
-    rotor_speed_zoh,
     simulate,
 )
-from auvctl.thruster import steady_speed, thruster_rhs
+from auvctl.thruster import rotor_speed_zoh, steady_speed, thruster_rhs
 from auvctl.vehicle import configuration_matrix
 
 PAPER_FAULTS = FaultSchedule((ThrusterFault(3, 100.0), ThrusterFault(0, 200.0)))
@@ -182,7 +181,7 @@ def test_halving_the_step_changes_the_paper_mission_by_less_than_a_millimetre(
 def test_steady_lag_on_a_straight_leg_matches_the_hand_formula(paper_vehicle, pinv):
     # Descending at U = 0.06 m/s, the loop settles where the heave force balances drag:
     # k_v (k_rho e - U) = Zw U + Zww U^2 -> e = U/k_rho + (200 U + 300 U^2)/(k_v k_rho)
-    # = 0.12 + 13.08/500 = 0.14616 m behind the reference (MODEL.md section 3 damping).
+    # = 0.12 + 13.08/500 = 0.14616 m behind the reference (paper section IV damping).
     path = WaypointPath([[0, 0, 0], [0, 0, 5]], speed=0.06)
     r = simulate(paper_vehicle, path, pinv, duration=60.0)
     e = r.error()
@@ -339,7 +338,7 @@ def test_result_signals_metrics_and_files(short_runs, paper_vehicle, tmp_path):
     back = SimulationResult.load(tmp_path / "run.json")
     for name in SIGNALS:
         np.testing.assert_array_equal(getattr(back, name), getattr(r, name))
-    assert back.metadata["faults"][0]["thruster"] == "T4"
+    assert back.faults[0].thruster == "T4"
     doc = json.loads((tmp_path / "run.json").read_text())
     assert doc["signals"]["n"]["unit"] == "rps"
     assert doc["signals"]["n"]["columns"] == ["T1", "T2", "T3", "T4", "T5", "T6"]
@@ -364,6 +363,37 @@ def test_load_rejects_foreign_files(tmp_path):
         SimulationResult.load(tmp_path / "x")
     with pytest.raises(ParameterError, match="no such file"):
         SimulationResult.load(tmp_path / "missing")
+
+
+def test_typed_run_facts_round_trip_and_version_1_files_load(short_runs, paper_vehicle,
+                                                             tmp_path):
+    r = short_runs[2]
+    # What the plots and the CLI read are fields, not metadata keys.
+    assert r.vehicle == "paper-auv" and r.allocator == "pinv"
+    assert r.thruster_names == ("T1", "T2", "T3", "T4", "T5", "T6")
+    assert r.V_max.tolist() == [24.0] * 6  # paper Table 1: V_max = 24 V on every thruster
+    assert r.thrust_max.shape == (6,) and np.all(r.thrust_max > 0)
+    assert [(f.thruster, f.kind) for f in r.faults] == [
+        (paper_vehicle.thruster_names[fl.thruster], fl.kind) for fl in SHORT_FAULTS.faults]
+    assert_allclose(r.waypoints, SHORT_PATH.waypoints, rtol=0, atol=0)
+    assert "faults" not in r.metadata and "allocator" not in r.metadata
+    r.save(tmp_path / "run")
+    back = SimulationResult.load(tmp_path / "run")
+    assert back.run_info() == r.run_info()
+    # A version-1 file kept the same facts in "metadata" under the old keys.
+    doc = json.loads((tmp_path / "run.json").read_text())
+    run = doc.pop("run")
+    doc["version"] = 1
+    doc["metadata"].update({
+        "vehicle": run["vehicle"], "thruster_names": run["thruster_names"],
+        "thrust_max_N": run["thrust_max"], "V_max_V": run["V_max"],
+        "allocator": run["allocator"], "faults": run["faults"],
+        "health_estimator": run["health_estimator"], "wall_time_s": run["wall_time_s"]})
+    doc["metadata"]["path"]["waypoints_m"] = run["waypoints"]
+    (tmp_path / "run.json").write_text(json.dumps(doc))
+    old = SimulationResult.load(tmp_path / "run")
+    assert old.run_info() == r.run_info()
+    assert "faults" not in old.metadata
 
 
 def test_progress_reports_add_up_to_the_duration(paper_vehicle, pinv):

@@ -1,4 +1,5 @@
-"""Thruster model (MODEL.md section 4) against hand derivations and the paper's figures."""
+"""Thruster model (docs/model.rst, paper Eqs. 4-13) against hand derivations and the
+paper's figures."""
 
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ from auvctl.thruster import (
     time_constant,
     voltage_to_thrust,
 )
-from auvctl.thruster_test import run_thruster_test, step_rise_time, voltage_waveform
+from auvctl.thruster_runs import run_thruster_test, step_rise_time, voltage_waveform
 
 # Paper Table I.
 P = ThrusterParams(Ra=0.072, Km=0.362, Jp=0.1, Tnn=0.78896, Qnn=0.0604, V_max=24.0)

@@ -1,4 +1,4 @@
-"""Vehicle model (MODEL.md sections 2, 3, 5) against invariants and hand derivations."""
+"""Vehicle model (paper Eqs. 1-3 and 14-17) against invariants and hand derivations."""
 
 from __future__ import annotations
 
@@ -89,7 +89,7 @@ def test_restoring_forces(paper_vehicle):
 def test_configuration_matrix_matches_model_md(paper_model):
     a, b, c = 0.47, 0.8, 0.63
     B = paper_model.B
-    B_H = np.array([[1, 1, 0, 0], [0, 0, 1, 1], [-a, a, b, -b]])  # MODEL.md section 5
+    B_H = np.array([[1, 1, 0, 0], [0, 0, 1, 1], [-a, a, b, -b]])  # paper Eq. 15, last row corrected
     B_V = np.array([[1, 1], [-c, c]])
     assert_allclose(B[np.ix_([0, 1, 5], [0, 1, 2, 3])], B_H, atol=1e-15)
     assert_allclose(B[np.ix_([2, 4], [4, 5])], B_V, atol=1e-15)

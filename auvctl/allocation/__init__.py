@@ -3,24 +3,23 @@
 One interface (:class:`Allocator`, :meth:`Allocator.allocate` returning an
 :class:`AllocationResult`), one file per method:
 
-========================  ==================================================================
-name                      method
-========================  ==================================================================
-``"pinv"``                weighted pseudo-inverse (Eq. 18), faults by column removal, clipped
-``"pinv-scaled"``         the same, scaled uniformly so the force keeps its direction
-``"closed-form"``         the paper's closed forms (Eqs. 18, 21-23), paper layout only
-``"qp"``                  bounded least-squares QP in cvxpy (DPP, Clarabel), the reference
-``"fast-qp"``             the same QP with DAQP, set up once per health state
-========================  ==================================================================
+{allocator_table}
 
-Build one with :func:`make_allocator`. Heavy solver libraries (cvxpy) are imported only when
-their allocator is built.
+Build one with :func:`make_allocator`. The names, the factory and the lazy class exports all
+come from one registry, :data:`ALLOCATORS` (an :class:`AllocatorEntry` per name): adding an
+allocator is adding an entry. Heavy solver libraries (cvxpy) are imported only when their
+allocator is built.
 """
 
 from __future__ import annotations
 
+import importlib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
+from ..exceptions import InputError
 from ..params import Vehicle
 from .base import (
     MET_TOL,
@@ -42,14 +41,79 @@ __all__ = [
     "QPAllocator",
     "FastQPAllocator",
     "ALLOCATOR_NAMES",
+    "ALLOCATORS",
+    "AllocatorEntry",
     "MET_TOL",
     "STATUSES",
     "make_allocator",
     "weighted_pinv",
 ]
 
-#: Names accepted by :func:`make_allocator`.
-ALLOCATOR_NAMES: tuple[str, ...] = ("pinv", "pinv-scaled", "closed-form", "qp", "fast-qp")
+
+@dataclass(frozen=True)
+class AllocatorEntry:
+    """How to build one named allocator.
+
+    Attributes
+    ----------
+    module : str
+        Module of :mod:`auvctl.allocation` that defines the class, e.g. ``"qp"``; imported
+        only when the allocator is built (or the class is asked for).
+    cls : str
+        Class name in that module, an :class:`Allocator` subclass.
+    description : str
+        One line for documentation and command-line help.
+    options : Mapping[str, Any]
+        Constructor options this name fixes (e.g. ``{"saturation": "scale"}``); the caller's
+        options are added to them and may not override them.
+    """
+
+    module: str
+    cls: str
+    description: str
+    options: Mapping[str, Any] = field(default_factory=dict)
+
+    def load(self) -> type[Allocator]:
+        """Import the module and return the allocator class."""
+        return getattr(importlib.import_module(f"{__name__}.{self.module}"), self.cls)
+
+
+#: Every allocator :func:`make_allocator` builds, by name (the table of this module).
+ALLOCATORS: Mapping[str, AllocatorEntry] = MappingProxyType({
+    "pinv": AllocatorEntry(
+        "pinv", "PseudoInverseAllocator",
+        "weighted pseudo-inverse (Eq. 18), faults by column removal, clipped",
+        MappingProxyType({"saturation": "clip"})),
+    "pinv-scaled": AllocatorEntry(
+        "pinv", "PseudoInverseAllocator",
+        "the same, scaled uniformly so the force keeps its direction",
+        MappingProxyType({"saturation": "scale"})),
+    "closed-form": AllocatorEntry(
+        "closed_form", "ClosedFormAllocator",
+        "the paper's closed forms (Eqs. 18, 21-23), paper layout only"),
+    "qp": AllocatorEntry(
+        "qp", "QPAllocator",
+        "bounded least-squares QP in cvxpy (DPP, Clarabel), the reference"),
+    "fast-qp": AllocatorEntry(
+        "fast_qp", "FastQPAllocator",
+        "the same QP with DAQP, set up once per health state"),
+})
+
+#: Names accepted by :func:`make_allocator`, in the order of :data:`ALLOCATORS`.
+ALLOCATOR_NAMES: tuple[str, ...] = tuple(ALLOCATORS)
+
+# Classes exported lazily (their modules import solver libraries), from the registry.
+_LAZY_CLASSES = {e.cls: e for e in ALLOCATORS.values()}
+
+
+def _table() -> str:
+    rule = "=" * 24 + "  " + "=" * 66
+    rows = [f"{'``' + repr(name).replace(chr(39), chr(34)) + '``':<24}  {e.description}"
+            for name, e in ALLOCATORS.items()]
+    return "\n".join([rule, f"{'name':<24}  method", rule, *rows, rule])
+
+
+__doc__ = (__doc__ or "").replace("{allocator_table}", _table())
 
 
 def make_allocator(name: str, vehicle: Vehicle, **options: Any) -> Allocator:
@@ -57,8 +121,8 @@ def make_allocator(name: str, vehicle: Vehicle, **options: Any) -> Allocator:
 
     Parameters
     ----------
-    name : {"pinv", "pinv-scaled", "closed-form", "qp", "fast-qp"}
-        The method (see the table in :mod:`auvctl.allocation`).
+    name : str
+        One of :data:`ALLOCATOR_NAMES` (see the table in :mod:`auvctl.allocation`).
     vehicle : Vehicle
         The vehicle whose thrusters to allocate.
     **options
@@ -72,45 +136,26 @@ def make_allocator(name: str, vehicle: Vehicle, **options: Any) -> Allocator:
     Raises
     ------
     InputError
-        If ``name`` is not one of :data:`ALLOCATOR_NAMES`.
+        If ``name`` is not one of :data:`ALLOCATOR_NAMES`, or an option contradicts one the
+        name fixes.
     ParameterError
         From ``"closed-form"`` if the vehicle does not have the paper's layout.
     """
-    from ..exceptions import InputError
-
-    if name == "pinv":
-        return PseudoInverseAllocator(vehicle, saturation="clip", **options)
-    if name == "pinv-scaled":
-        return PseudoInverseAllocator(vehicle, saturation="scale", **options)
-    if name == "closed-form":
-        from .closed_form import ClosedFormAllocator
-
-        return ClosedFormAllocator(vehicle, **options)
-    if name == "qp":
-        from .qp import QPAllocator
-
-        return QPAllocator(vehicle, **options)
-    if name == "fast-qp":
-        from .fast_qp import FastQPAllocator
-
-        return FastQPAllocator(vehicle, **options)
-    raise InputError(
-        f"unknown allocator {name!r}; expected one of {', '.join(ALLOCATOR_NAMES)}"
-    )
+    entry = ALLOCATORS.get(name)
+    if entry is None:
+        raise InputError(
+            f"unknown allocator {name!r}; expected one of {', '.join(ALLOCATOR_NAMES)}"
+        )
+    fixed = set(entry.options) & set(options)
+    if fixed:
+        raise InputError(f"allocator {name!r} fixes option(s) {', '.join(sorted(fixed))}; "
+                         "expected them not to be given")
+    return entry.load()(vehicle, **entry.options, **options)
 
 
 def __getattr__(name: str) -> Any:
     # Lazy exports, so that importing auvctl.allocation does not import cvxpy.
-    if name == "ClosedFormAllocator":
-        from .closed_form import ClosedFormAllocator
-
-        return ClosedFormAllocator
-    if name == "QPAllocator":
-        from .qp import QPAllocator
-
-        return QPAllocator
-    if name == "FastQPAllocator":
-        from .fast_qp import FastQPAllocator
-
-        return FastQPAllocator
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    entry = _LAZY_CLASSES.get(name)
+    if entry is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return entry.load()

@@ -1,4 +1,4 @@
-"""The attainable set of generalised forces: the zonotope ``B [lb, ub]`` (issue 3, item 4).
+"""The attainable set of generalised forces: the zonotope ``B [lb, ub]``.
 
 For thrust bounds ``lb <= T <= ub`` (failed thrusters at 0) the forces the vehicle can produce
 form the zonotope ``A = {B T}``, the Minkowski sum of the segments ``[lb_i, ub_i] b_i`` of
@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._linalg import range_and_left_null
 from ..health import ThrusterHealth
 from ..params import Vehicle
 from ..vehicle import DOF_NAMES, configuration_matrix
@@ -55,22 +56,16 @@ __all__ = [
 ]
 
 
-def range_basis(B: ArrayLike, rtol: float = 1e-10) -> NDArray[np.float64]:
+def range_basis(B: ArrayLike) -> NDArray[np.float64]:
     """Orthonormal basis (6, k) of the range of ``B``, ``k`` its numerical rank.
 
     Parameters
     ----------
     B : (n, m) array_like
-        Matrix (configuration matrix of the working thrusters).
-    rtol : float, default 1e-10
-        Singular values below ``rtol * max`` count as zero.
+        Matrix (configuration matrix of the working thrusters); singular values below
+        :data:`auvctl._linalg.RANK_RTOL` times the largest count as zero.
     """
-    B = np.asarray(B, dtype=float)
-    U, s, _ = np.linalg.svd(B)
-    k = int(np.sum(s > rtol * (s[0] if s.size and s[0] > 0 else 1.0))) if s.size else 0
-    if s.size and s[0] == 0:
-        k = 0
-    return U[:, :k]
+    return range_and_left_null(B)[0]
 
 
 @dataclass(frozen=True)
@@ -203,11 +198,10 @@ def _facets(G: NDArray[np.float64], c: NDArray[np.float64]
     cols = [i for i in range(m) if np.linalg.norm(G[:, i]) > 1e-12]
     normals: list[NDArray[np.float64]] = []
     for S in itertools.combinations(cols, k - 1):
-        sub = G[:, S]
-        U, s, _ = np.linalg.svd(sub, full_matrices=True)
-        if s[-1] < 1e-10 * max(s[0], 1e-300):
+        _, null = range_and_left_null(G[:, S])
+        if null.shape[1] != 1:
             continue  # the k - 1 generators are dependent: no facet
-        n = U[:, -1]
+        n = null[:, 0]
         n = n / np.linalg.norm(n)
         # canonical sign, so that +-n are deduplicated consistently
         j = int(np.argmax(np.abs(n)))

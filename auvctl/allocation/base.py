@@ -1,4 +1,4 @@
-"""The allocator interface shared by every allocation method (issue 3, item 2).
+"""The allocator interface shared by every allocation method.
 
 An :class:`Allocator` turns a demanded generalised force ``tau = [X, Y, Z, K, M, N]``
 (body frame, [N, N m]) and a :class:`~auvctl.health.ThrusterHealth` into the thrust each
@@ -8,7 +8,7 @@ implements only :meth:`Allocator._solve`; the base class
 - checks the demand (finite, 6 elements) and the health state (one entry per thruster),
 - prepares, once per health state and cached, everything that does not change per call:
   the thrust bounds implied by the voltage limit through the steady-state thruster map
-  (MODEL.md section 4), the configuration matrix of the working thrusters, its range, and
+  (paper Eq. 13 with dn/dt = 0), the configuration matrix of the working thrusters, its range, and
   the coefficients of the thrust-to-voltage map,
 - and turns the method's thrusts into an :class:`AllocationResult`: thrusts clipped to the
   bounds (so bounds are never exceeded and failed thrusters are exactly zero), voltages,
@@ -56,10 +56,11 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._linalg import range_and_left_null
 from ..exceptions import AllocationError, InputError
 from ..health import ThrusterHealth
 from ..params import Vehicle
-from ..thruster import thrust_bounds
+from ..thruster import TWO_PI, per_thruster, thrust_bounds
 from ..vehicle import DOF_NAMES, configuration_matrix
 
 __all__ = [
@@ -88,7 +89,6 @@ RANGE_TOL = 1e-9
 #: A thruster counts as saturated when within this share of its bound [-].
 SAT_TOL = 1e-7
 
-_TWO_PI = 2.0 * np.pi
 
 
 class AllocationResult:
@@ -315,31 +315,29 @@ class AllocationSetup:
         self.names = allocator.names
         self.working = health.working.copy()
         self.idx = np.flatnonzero(self.working)
-        V_max = np.broadcast_to(np.asarray(p.V_max, float), (m,))
-        V_cap = np.minimum(health.V_limit, V_max)
-        _, T_max_nominal = thrust_bounds(p, V_cap)
+        V_max = per_thruster(p.V_max, m)
+        V_limit = np.minimum(health.V_limit, V_max)
+        _, T_max_nominal = thrust_bounds(p, V_limit)
         ub = np.where(self.working, health.effectiveness * T_max_nominal, 0.0)
         self.ub = ub
         self.lb = -ub
         self.B = allocator.B * self.working
-        U, sv, _ = np.linalg.svd(self.B)
-        tol = max(self.B.shape) * np.finfo(float).eps * (sv[0] if sv.size else 0.0) * 10
-        self.rank = int(np.sum(sv > tol))
-        self.left_null = U[:, self.rank:]
+        span, self.left_null = range_and_left_null(self.B)
+        self.rank = span.shape[1]
         self._left_null_T = np.ascontiguousarray(self.left_null.T)
         row_zero = np.all(np.abs(self.B) < 1e-12, axis=1)
         outside = np.abs(np.diag(self.left_null @ self.left_null.T)) > 1e-9
         self.lost_dofs = tuple(DOF_NAMES[j] for j in range(6) if row_zero[j])
         self.coupled_dofs = tuple(DOF_NAMES[j] for j in range(6)
                                   if outside[j] and not row_zero[j])
-        # Steady-state thrust -> voltage map (MODEL.md section 4, Eq. 13 with dn/dt = 0):
+        # Steady-state thrust -> voltage map (paper Eq. 13 with dn/dt = 0):
         # n = sign(T) sqrt(|T| / Tnn), V = 2 pi Km n + (Ra / Km) Qnn |n| n, for T = T_i / e_i.
         e = np.where(self.working, health.effectiveness, 1.0)
-        Tnn = np.broadcast_to(np.asarray(p.Tnn, float), (m,))
+        Tnn = per_thruster(p.Tnn, m)
         self._inv_e_Tnn = np.where(self.working, 1.0 / (e * Tnn), 0.0)
-        self._k1 = _TWO_PI * np.broadcast_to(np.asarray(p.Km, float), (m,))
-        self._k2 = np.broadcast_to(np.asarray(p.Ra * p.Qnn / p.Km, float), (m,))
-        self._V_cap = np.where(self.working, V_cap, 0.0)
+        self._k1 = TWO_PI * per_thruster(p.Km, m)
+        self._k2 = per_thruster(p.Ra * p.Qnn / p.Km, m)
+        self._V_limit = np.where(self.working, V_limit, 0.0)
         self._sat_band = SAT_TOL * ub
         self._sat_threshold = np.where(self.working, ub - self._sat_band, np.inf)
         self.data: dict[str, Any] = {}
@@ -349,7 +347,7 @@ class AllocationSetup:
         x = thrust * self._inv_e_Tnn
         a = np.sqrt(abs(x))  # |n| [rps]
         V = np.copysign(a * (self._k1 + self._k2 * a), x)
-        return np.minimum(np.maximum(V, -self._V_cap), self._V_cap)
+        return np.minimum(np.maximum(V, -self._V_limit), self._V_limit)
 
     def at_bound(self, thrust: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Working thrusters whose ``thrust`` [N] ((m,) or (N, m)) is at a bound."""
@@ -361,12 +359,6 @@ class AllocationSetup:
         """Names of the failed thrusters, e.g. ``"T1, T2 failed"``."""
         bad = [self.names[i] for i in np.flatnonzero(~self.working)]
         return (", ".join(bad) + " failed") if bad else "no thruster failed"
-
-    def unreachable(self, tau: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The component of ``tau`` [N, N m] the working thrusters cannot produce (6,)."""
-        if self.rank == 6:
-            return np.zeros(6)
-        return self.left_null @ (self.left_null.T @ tau)
 
     def classify(
         self, tau: NDArray[np.float64], residual: NDArray[np.float64],
@@ -583,7 +575,7 @@ class Allocator(ABC):
             If every thruster has failed.
         """
         t0 = time.perf_counter()
-        tau = _check_tau(tau)
+        tau = check_tau(tau)
         s = self.setup(health)
         thrust, status, message, solver_status = self._solve(tau, s)
         thrust = np.minimum(np.maximum(thrust, s.lb), s.ub)
@@ -610,7 +602,7 @@ class Allocator(ABC):
         BatchAllocationResult
         """
         t0 = time.perf_counter()
-        taus = _check_taus(taus)
+        taus = check_taus(taus)
         s = self.setup(health)
         thrust, statuses, messages, solver = self._solve_batch(taus, s)
         thrust = np.clip(thrust, s.lb, s.ub)
@@ -634,7 +626,7 @@ class Allocator(ABC):
         )
 
 
-def _check_tau(tau: ArrayLike) -> NDArray[np.float64]:
+def check_tau(tau: ArrayLike) -> NDArray[np.float64]:
     """``tau`` as a fresh finite (6,) float array, else :class:`InputError`."""
     try:
         arr = np.array(tau, dtype=float)
@@ -651,7 +643,8 @@ def _check_tau(tau: ArrayLike) -> NDArray[np.float64]:
     return arr
 
 
-def _check_taus(taus: ArrayLike) -> NDArray[np.float64]:
+def check_taus(taus: ArrayLike) -> NDArray[np.float64]:
+    """``taus`` as a fresh finite (N, 6) float array, else :class:`InputError`."""
     try:
         arr = np.array(taus, dtype=float)
     except (TypeError, ValueError) as exc:

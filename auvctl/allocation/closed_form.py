@@ -1,6 +1,6 @@
 """The paper's closed-form allocations, Eqs. 18 and 21-23, selected by fault case.
 
-These formulas hold only for the paper's layout (MODEL.md section 5): two thrusters along
+These formulas hold only for the paper's layout (paper Eqs. 14-17): two thrusters along
 ``+x`` at ``y = +-a`` (T1 at ``+a``, T2 at ``-a``), two along ``+y`` at ``x = +-b`` (T3 at
 ``+b``, T4 at ``-b``) and two along ``+z`` at ``x = +-c`` (T5 at ``+c``, T6 at ``-c``), all on
 the body axes through CO. :func:`detect_paper_layout` recognises that layout from the columns
@@ -145,7 +145,7 @@ def detect_paper_layout(B: ArrayLike, names: tuple[str, ...] | None = None,
             raise ParameterError(f"{lead} has {len(items)} thrusters along +{kind.lower()}, "
                                  "expected 2; use 'pinv', 'qp' or 'fast-qp'")
     # T1 has N coefficient -a (at y = +a), T2 +a; T3 has N = +b (x = +b), T4 -b;
-    # T5 has M = -c (x = +c), T6 +c (MODEL.md section 5).
+    # T5 has M = -c (x = +c), T6 +c (paper Eq. 17).
     order: list[int] = []
     arms = []
     for kind, first_negative in (("X", True), ("Y", False), ("Z", True)):

@@ -1,8 +1,8 @@
-"""Compare allocators on a set of demands (issue 3, item 5).
+"""Compare allocators on a set of demands.
 
 :func:`compare_allocators` runs each allocator on every demand (a grid, random samples, or a
 recorded simulation's ``tau`` history) for one health state, one call per demand, as a control
-loop would, and returns a :class:`Comparison`: a table with, per allocator,
+loop would, and returns a :class:`AllocatorComparison`: a table with, per allocator,
 
 - residual ``||B T - tau||`` mean and max, split into force [N] and moment [N m] parts;
 - direction error: the angle between the demand and the achieved force [deg], measured after
@@ -12,7 +12,7 @@ loop would, and returns a :class:`Comparison`: a table with, per allocator,
 - the share of demands met (status ``ok``), the share with a thruster at its bound, and the
   number of fallbacks;
 - mean electrical power of all thrusters from the thruster model, ``sum V_i i_a,i`` at the
-  steady-state speed [W] (MODEL.md section 4);
+  steady-state speed [W] (paper Eqs. 10 and 13);
 - microseconds per call (wall time of the loop over demands divided by their number).
 """
 
@@ -33,12 +33,12 @@ from ..vehicle import configuration_matrix
 from .attainable import attainable_set, range_basis
 from .base import Allocator
 
-__all__ = ["Comparison", "compare_allocators", "random_demands", "attainable_demands",
+__all__ = ["AllocatorComparison", "compare_allocators", "random_demands", "attainable_demands",
            "demand_grid"]
 
 
 @dataclass(frozen=True)
-class Comparison:
+class AllocatorComparison:
     """Result of :func:`compare_allocators`.
 
     Attributes
@@ -122,7 +122,7 @@ def compare_allocators(
     allocators: Sequence[Allocator],
     taus: ArrayLike,
     health: ThrusterHealth | None = None,
-) -> Comparison:
+) -> AllocatorComparison:
     """Run each allocator on every demand and tabulate how they do.
 
     Parameters
@@ -137,7 +137,7 @@ def compare_allocators(
 
     Returns
     -------
-    Comparison
+    AllocatorComparison
     """
     taus = np.asarray(taus, dtype=float)
     if not allocators:
@@ -194,5 +194,5 @@ def compare_allocators(
             int(np.sum(status == "fallback")), float(power.mean()),
         ])
         out_T[name], out_r[name], out_s[name], out_us[name] = T, res, status, us
-    return Comparison(table=table, thrust=out_T, residual=out_r, status=out_s,
+    return AllocatorComparison(table=table, thrust=out_T, residual=out_r, status=out_s,
                       us_per_call=out_us)

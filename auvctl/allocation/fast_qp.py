@@ -30,7 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..params import Vehicle
 from .base import AllocationSetup
-from .qp import DEFAULT_EPSILON, QPFormulation, _QPBase
+from .qp import DEFAULT_EPSILON, QPBase, QPFormulation
 
 __all__ = ["FastQPAllocator", "DAQP_SETTINGS", "DAQP_EXITFLAGS"]
 
@@ -50,7 +50,7 @@ DAQP_EXITFLAGS = {
 }
 
 
-class FastQPAllocator(_QPBase):
+class FastQPAllocator(QPBase):
     """The allocation QP solved by DAQP, set up once per health state.
 
     Parameters

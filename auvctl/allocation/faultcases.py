@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 from ..exceptions import ParameterError
 from ..health import ThrusterHealth
+from ..kinematics import DOF_UNITS
 from ..params import Vehicle
 from ..tables import Table
 from ..vehicle import DOF_NAMES, configuration_matrix
@@ -133,11 +134,10 @@ def fault_case_table(vehicle: Vehicle, *, n_samples: int = 1000, seed: int = 0,
         clipped pseudo-inverse's share of the attainable set with its standard error.
     """
     cases = fault_cases(vehicle, n_samples=n_samples, seed=seed, max_failed=max_failed)
-    units = ("N", "N", "N", "N m", "N m", "N m")
     columns = (["failed", "rank", "lost DOFs", "coupled DOFs", "closed form",
                 "relative volume [-]", "rel. volume XYN [-]", "rel. volume ZM [-]",
                 "ball radius [-]"]
-               + [f"max {d} [{u}]" for d, u in zip(DOF_NAMES, units, strict=True)]
+               + [f"max {d} [{u}]" for d, u in zip(DOF_NAMES, DOF_UNITS, strict=True)]
                + ["pinv share [-]", "pinv share s.e. [-]"])
     table = Table(columns=columns, caption=(
         f"Fault cases of {vehicle.name}: every subset of failed thrusters ({len(cases)} "

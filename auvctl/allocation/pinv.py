@@ -12,7 +12,7 @@ which minimises ``||D (B_J T_J - tau)||`` and, among the minimisers, ``T_J^T W_J
 When ``B_J`` has full row rank it is Eq. 18, ``T = W^-1 B^T (B W^-1 B^T)^-1 tau``; the
 Moore-Penrose form also covers a rank-deficient ``B``, such as the paper vehicle's, whose roll
 row is zero (rank 5). Removing a failed thruster's column is the limit of an infinite weight
-on it in Eq. 18 (MODEL.md section 6).
+on it in Eq. 18 (docs/model.rst, 'Allocation').
 
 Then one of two saturation rules:
 
@@ -138,9 +138,9 @@ class PseudoInverseAllocator(Allocator):
         health : ThrusterHealth, optional
             Health state; healthy if omitted.
         """
-        from .base import _check_tau
+        from .base import check_tau
 
-        return self.setup(health).data["P"] @ _check_tau(tau)
+        return self.setup(health).data["P"] @ check_tau(tau)
 
     def _solve(self, tau: NDArray[np.float64], s: AllocationSetup
                ) -> tuple[NDArray[np.float64], None, str, str]:

@@ -1,6 +1,6 @@
 """Constrained allocation as a convex QP, solved with cvxpy (the reference solver).
 
-The QP (MODEL.md section 6, design card): for working thrusters, in delivered thrust ``T``
+The QP (docs/model.rst, 'Allocation'): for working thrusters, in delivered thrust ``T``
 [N],
 
 .. math::
@@ -272,7 +272,7 @@ class QPFormulation:
         return np.clip(xp, -1.0, 1.0) * self.S
 
 
-class _QPBase(Allocator):
+class QPBase(Allocator):
     """Options and per-health formulation shared by the cvxpy and DAQP allocators."""
 
     def __init__(
@@ -321,7 +321,7 @@ class _QPBase(Allocator):
         return T, "fallback", f"{why}; used the clipped pseudo-inverse instead", raw
 
 
-class QPAllocator(_QPBase):
+class QPAllocator(QPBase):
     """The allocation QP solved by cvxpy (DPP, built once) with Clarabel.
 
     Parameters

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 
+from ..allocation import ALLOCATOR_NAMES, ALLOCATORS
+from ..kinematics import DOF_NAMES
 from ._common import print_json
-
-_METHODS = ("pinv", "pinv-scaled", "closed-form", "qp", "fast-qp")
 
 
 def add_failed_argument(p: argparse.ArgumentParser) -> None:
@@ -34,13 +34,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         "status of each method.",
     )
     p.add_argument("--tau", nargs=6, type=float, required=True,
-                   metavar=("X", "Y", "Z", "K", "M", "N"),
+                   metavar=DOF_NAMES,
                    help="demanded force [N] and moment [N m], body frame")
     p.add_argument("--vehicle", default="paper-auv",
                    help="built-in vehicle name or TOML file (default paper-auv)")
     add_failed_argument(p)
-    p.add_argument("--method", default="all", choices=[*_METHODS, "all"],
-                   help="allocation method (default all)")
+    p.add_argument("--method", default="all", choices=[*ALLOCATOR_NAMES, "all"],
+                   help="allocation method (default all): " + "; ".join(
+                       f"{name}: {entry.description}" for name, entry in ALLOCATORS.items()))
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.set_defaults(func=run)
 
@@ -56,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
 
     vehicle = load_vehicle(args.vehicle)
     health = parse_failed(vehicle, args.failed)
-    methods = _METHODS if args.method == "all" else (args.method,)
+    methods = ALLOCATOR_NAMES if args.method == "all" else (args.method,)
     results, skipped = [], {}
     for name in methods:
         try:

@@ -9,13 +9,25 @@ from ._common import print_json
 
 _OUT_DEFAULT = "out/campaign/<campaign name>"
 
+#: The library says what to pass in Python; the command line says which flag.
+_FLAG_WORDING = (("resume=True", "--resume"), ("overwrite=True", "--overwrite"),
+                 ("another output folder", "another --out"), ("workers=1", "--workers 1"))
+
+
+def _in_flags(exc: Exception) -> Exception:
+    """The same error, its message worded with this command's flags."""
+    text = str(exc)
+    for python, flag in _FLAG_WORDING:
+        text = text.replace(python, flag)
+    return type(exc)(text)
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "campaign",
         help="run a fault campaign over fault sets, times, kinds, currents and allocators",
         description="Run every run of a campaign file (a built-in name such as "
-        "horizontal-faults, or a TOML file; see auvctl/campaign.py for its keys) in parallel "
+        "horizontal-faults, or a TOML file; see auvctl.campaign.spec for its keys) in parallel "
         "over local processes, or on a Dask cluster with --scheduler. Each finished run is "
         "appended to runs.jsonl in --out at once; an interrupted campaign continues with "
         "--resume. Writes the table (campaign.csv, and campaign.parquet if pyarrow is "
@@ -48,7 +60,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..campaign import builtin_campaigns, load_campaign, run_campaign
-    from ..exceptions import InputError
+    from ..exceptions import AuvctlError, InputError
 
     if args.list:
         for name in builtin_campaigns():
@@ -68,6 +80,8 @@ def run(args: argparse.Namespace) -> int:
                               resume=args.resume, overwrite=args.overwrite,
                               retry_failed=args.retry_failed, progress=show_bar,
                               connect_timeout=args.timeout)
+    except AuvctlError as exc:
+        raise _in_flags(exc) from exc
     except KeyboardInterrupt:
         from pathlib import Path
 
@@ -80,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     files = [str(f) for f in result.files]
     figures = []
     if not args.no_figures and result.rows:
-        from ..plotting.faults import save_campaign_figures
+        from ..plotting.campaign import save_campaign_figures
 
         limit = campaign.runs[0].success["max_error"]
         figures = save_campaign_figures(result.rows, out, limit=limit)

@@ -44,7 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..detection import DetectorHealthEstimator, DetectorSettings, SensorNoise
     from ..plotting._style import save_figure
-    from ..plotting.faults import residual_plot
+    from ..plotting.detection import residual_plot
     from ..scenario import load_scenario
     from ..tables import Table
 

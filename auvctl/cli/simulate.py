@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..allocation import ALLOCATOR_NAMES
 from ._common import add_out_argument, prepare_out_dir, print_json
 
 _OUT_DEFAULT = "out/simulate/<scenario name>"
@@ -23,8 +24,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("scenario", help="built-in scenario name or path of a scenario TOML file")
     p.add_argument("--allocator", metavar="NAME", default=None,
-                   help="allocator to use instead of the scenario's: pinv, pinv-scaled, "
-                        "closed-form, qp, fast-qp")
+                   help="allocator to use instead of the scenario's: "
+                        + ", ".join(ALLOCATOR_NAMES))
     p.add_argument("--set", dest="overrides", metavar="KEY=VALUE", action="append",
                    default=[],
                    help="override a scenario value, e.g. --set controller.k_v=500, "
@@ -74,12 +75,12 @@ def run(args: argparse.Namespace) -> int:
     metrics = result.metrics()
     if args.json:
         print_json({"scenario": scenario.name, "allocator": scenario.allocator,
-                    "faults": [f["description"] for f in result.metadata["faults"]],
+                    "faults": [f.description for f in result.faults],
                     **metrics, "files": written})
         return 0
     me, rms = metrics["max_abs_error_m"], metrics["rms_error_m"]
     print(f"{scenario.name}: {scenario.duration:g} s with {scenario.allocator} allocation; "
-          f"faults: {'; '.join(f['description'] for f in result.metadata['faults']) or 'none'}")
+          f"faults: {'; '.join(f.description for f in result.faults) or 'none'}")
     print(f"  max |position error| [m]: x {me['x']:.4f}  y {me['y']:.4f}  z {me['z']:.4f}"
           f"   (RMS x {rms['x']:.4f}  y {rms['y']:.4f}  z {rms['z']:.4f})")
     print(f"  max |heading error| {metrics['max_abs_heading_error_rad']:.3g} rad, "

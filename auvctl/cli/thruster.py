@@ -39,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
     from ..plotting._style import save_figure
     from ..plotting.thruster import thruster_test_plot
     from ..thruster import armature_current, steady_speed, time_constant
-    from ..thruster_test import run_thruster_test, step_rise_time
+    from ..thruster_runs import run_thruster_test, step_rise_time
 
     vehicle = load_vehicle(args.vehicle)
     p = vehicle.thruster_params.take(vehicle.thruster_index(args.thruster))

@@ -23,11 +23,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from .._linalg import range_and_left_null
 from ..health import ThrusterHealth
 from ..params import Vehicle
 from ..tables import Table
 from ..vehicle import VehicleModel
-from .vehicle import DOF_LABELS, VehicleOperatingPoint, _clean, hover_point, linearize_vehicle
+from .vehicle import DOF_LABELS, VehicleOperatingPoint, clean_pole, hover_point, linearize_vehicle
 
 __all__ = [
     "controllable_subspace",
@@ -45,9 +46,13 @@ LOST_SHARE = 0.1
 
 
 def controllable_subspace(
-    A: NDArray[np.float64], B: NDArray[np.float64], rtol: float = 1e-9
+    A: NDArray[np.float64], B: NDArray[np.float64]
 ) -> NDArray[np.float64]:
     """Orthonormal basis of the controllable (reachable) subspace of ``(A, B)``.
+
+    New directions whose singular value is below :data:`auvctl._linalg.RANK_RTOL` times
+    the scale of that step (``||B||`` for the first, ``||A||`` for the later ones, applied
+    to an orthonormal basis) are treated as zero.
 
     Parameters
     ----------
@@ -55,10 +60,6 @@ def controllable_subspace(
         State matrix.
     B : (n, k) ndarray
         Input matrix.
-    rtol : float, default 1e-9
-        New directions whose singular value is below ``rtol`` times the scale of that step
-        (``||B||`` for the first, ``||A||`` times the previous basis for later steps) are
-        treated as zero.
 
     Returns
     -------
@@ -69,8 +70,7 @@ def controllable_subspace(
     scale_B = np.linalg.norm(B, 2) if B.size else 0.0
     if scale_B == 0:
         return np.zeros((n, 0))
-    U, s, _ = np.linalg.svd(B, full_matrices=False)
-    V = U[:, s > rtol * scale_B]
+    V, _ = range_and_left_null(B)
     new = V
     scale_A = max(np.linalg.norm(A, 2), 1e-300)
     while new.shape[1] and V.shape[1] < n:
@@ -79,8 +79,7 @@ def controllable_subspace(
         W = W - V @ (V.T @ W)  # re-orthogonalise (classical Gram-Schmidt twice)
         if not W.size:
             break
-        U, s, _ = np.linalg.svd(W, full_matrices=False)
-        new = U[:, s > rtol * scale_A]
+        new, _ = range_and_left_null(W, scale=scale_A)
         V = np.hstack([V, new])
     return V
 
@@ -204,7 +203,7 @@ def controllability_table(results: list[ControllabilityResult]) -> Table:
     for r in results:
         rows.append((
             "+".join(r.failed) or "none", r.rank, 12 - r.rank,
-            [_clean(p) for p in r.uncontrollable_poles],
+            [clean_pole(p) for p in r.uncontrollable_poles],
             " ".join(r.lost_dofs) or "none", " ".join(r.actuated_dofs),
             " ".join(f"{d}:{r.dof_share[d]:.2f}" for d in DOF_LABELS if r.dof_share[d] > 0.005),
         ))

@@ -20,9 +20,11 @@ controller):
 - **vehicle**: :mod:`auvctl.linear.vehicle`.
 
 Loops are broken one at a time at the plant input (the generalised-force demand of one DOF,
-the others closed); margins come from :func:`control.stability_margins`. Sampling is a
-zero-order hold on the demand: the plant (thrusters and vehicle) is discretised with
-:func:`control.sample_system` (``method="zoh"``) and the controller acts on the sampled state.
+the others closed); margins come from the dense frequency response
+(:func:`margins_from_response`, in the conventions of :func:`control.stability_margins`).
+Sampling is a zero-order hold on the demand: the plant (thrusters and vehicle) is
+discretised with :func:`control.sample_system` (``method="zoh"``) and the controller acts
+on the sampled state.
 
 References
 ----------
@@ -51,12 +53,14 @@ from .thruster import StepComparison
 from .vehicle import (
     DOF_LABELS,
     STATE_NAMES,
+    STATE_UNITS,
     VehicleOperatingPoint,
-    _clean,
-    _mode_quantities,
+    clean_pole,
     dominant_dofs,
     hover_point,
     linearize_vehicle,
+    match_poles,
+    modes,
 )
 
 __all__ = [
@@ -325,6 +329,15 @@ def margins_from_response(
     high-order polynomial equations and was unreliable for these 18-state sampled loops:
     it reported a phase margin of 11 deg where the frequency response shows 66 deg.)
 
+    :func:`control.stability_margins` given the same data as :func:`control.frd` agrees
+    with this function where the crossings lie inside the grid (on the paper's loops,
+    continuous and at 10 Hz: within 4e-4 deg and 3.3e-5 relative), but it never counts
+    the Nyquist end as a phase crossover: at a 0.3 s period, where the loops' phase
+    reaches -180 deg exactly at the Nyquist frequency, it reports an infinite gain margin
+    where the closed loop goes unstable at a gain of 4.6 (and a stability margin that
+    ignores the end point). That is why this function is kept; both facts are tested in
+    ``tests/test_linear_loop.py``.
+
     Parameters
     ----------
     omega : (k,) ndarray
@@ -538,22 +551,20 @@ def loop_poles_table(loop: LoopModel, period: float | None = None,
     -------
     Table
     """
-    sys = loop.closed_loop(None)
-    A = np.asarray(sys.A)
-    lam_c, labels = dominant_dofs(A)
-    lam = lam_c if period is None else loop.poles(period)
-    if period is not None:
-        # Match each discrete pole to the continuous one it moved from (same eigenvector
-        # ordering is not guaranteed): nearest neighbour.
-        order = [int(np.argmin(np.abs(lam_c - z))) for z in lam]
-        labels = [labels[i] for i in order]
+    lam_c, labels_c = dominant_dofs(np.asarray(loop.closed_loop(None).A))
+    lam, wn, zeta, tau = modes(loop.closed_loop(period))
+    if period is None:
+        labels = [labels_c[i] for i in match_poles(lam_c, lam)]
+    else:
+        # Each discrete pole takes the label of the continuous one it moved from (nearest
+        # neighbour: sampling moves the poles, so a one-to-one match is not meaningful).
+        labels = [labels_c[int(np.argmin(np.abs(lam_c - z)))] for z in lam]
     idx = np.lexsort((lam.imag, -lam.real))
     rows = []
     for k in idx:
         if lam[k].imag < -1e-9:
             continue
-        wn, zeta, tau = _mode_quantities(complex(lam[k]))
-        rows.append((_clean(lam[k]), wn, zeta, tau, labels[k]))
+        rows.append((clean_pole(lam[k]), wn[k], zeta[k], tau[k], labels[k]))
     rate = "continuous control" if period is None else f"ZOH at {period:g} s"
     return Table(
         name=name, columns=("pole_1_s", "omega_n_rad_s", "zeta", "tau_s", "dof"), rows=rows,
@@ -737,9 +748,7 @@ def loop_step_comparison(
     R = np.zeros((6, t.size))
     R[dof] = step
     dx_lin = np.asarray(ct.forced_response(loop.closed_loop(), timepts=t, inputs=R).outputs).T
-    names = tuple(f"{s} [{u}]" for s, u in zip(
-        STATE_NAMES, ("m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s",
-                      "rad/s", "rad/s"), strict=True))
+    names = tuple(f"{s} [{u}]" for s, u in zip(STATE_NAMES, STATE_UNITS, strict=True))
     return StepComparison(
         label=f"closed loop ({loop.label}): reference step {STATE_NAMES[dof]} {step:+g}",
         t=t, step=float(step), outputs=names, nonlinear=dx_nl.T, linear=dx_lin.T,

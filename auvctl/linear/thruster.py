@@ -21,7 +21,7 @@ Units: voltage [V], speed [rps], thrust [N], time [s].
 
 References
 ----------
-Rauber et al., Eqs. 7-13 and Table I; MODEL.md section 4.
+Rauber et al., Eqs. 7-13 and Table I; docs/model.rst, section 'Thruster'.
 """
 
 from __future__ import annotations
@@ -36,8 +36,8 @@ from scipy.integrate import solve_ivp
 from ..exceptions import InputError
 from ..tables import Table
 from ..thruster import (
-    TWO_PI,
     ThrusterParams,
+    rotor_coefficients,
     steady_speed,
     thrust,
     thruster_rhs,
@@ -212,11 +212,11 @@ def linearize_thruster(
     n0 = float(steady_speed(V0, p))
     T0 = float(thrust(n0, p))
     if method == "analytic":
-        Ra, Km, Jp, Qnn, Tnn = (float(np.squeeze(getattr(p, k)))
-                                for k in ("Ra", "Km", "Jp", "Qnn", "Tnn"))
-        a = -(TWO_PI * Km**2 / Ra + 2.0 * Qnn * abs(n0)) / (TWO_PI * Jp)
-        b = Km / (TWO_PI * Jp * Ra)
-        c_T = 2.0 * Tnn * abs(n0)
+        # dn/dt = a_V V - b_n n - c_n |n| n (Eq. 11): d/dn = -(b_n + 2 c_n |n0|), d/dV = a_V.
+        a_V, b_n, c_n = (float(x[0]) for x in rotor_coefficients(p, 1))
+        a = -(b_n + 2.0 * c_n * abs(n0))
+        b = a_V
+        c_T = 2.0 * float(np.squeeze(p.Tnn)) * abs(n0)
     elif method == "nlsys":
         lin = ct.linearize(thruster_nlsys(p), [n0], [V0])
         a, b, c_T = float(lin.A[0, 0]), float(lin.B[0, 0]), float(lin.C[1, 0])

@@ -39,7 +39,15 @@ from scipy.integrate import solve_ivp
 
 from .._validate import as_vector
 from ..exceptions import InputError
-from ..kinematics import jacobian, rotation_matrix
+from ..kinematics import (
+    DOF_LABELS,
+    ETA_NAMES,
+    ETA_UNITS,
+    NU_NAMES,
+    NU_UNITS,
+    jacobian,
+    rotation_matrix,
+)
 from ..params import Vehicle
 from ..tables import Table
 from ..vehicle import (
@@ -54,6 +62,7 @@ from .thruster import StepComparison
 
 __all__ = [
     "STATE_NAMES",
+    "STATE_UNITS",
     "DOF_LABELS",
     "VehicleOperatingPoint",
     "VehicleLinearization",
@@ -68,15 +77,16 @@ __all__ = [
     "restoring_modes_table",
     "vehicle_step_comparison",
     "dominant_dofs",
+    "modes",
+    "match_poles",
+    "INTEGRATOR_TOL",
     "munk_critical_speed",
 ]
 
 #: State names of the 12-state model: pose in NED, then body velocity.
-STATE_NAMES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
-#: Names of the six degrees of freedom, in the order of ``eta`` and ``nu``.
-DOF_LABELS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
-_STATE_UNITS = ("m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s",
-                "rad/s")
+STATE_NAMES = ETA_NAMES + NU_NAMES
+#: Units of the 12 states.
+STATE_UNITS = ETA_UNITS + NU_UNITS
 _INPUT_NAMES = tuple(DOF_NAMES)
 
 
@@ -432,18 +442,63 @@ def linearize_vehicle(vehicle: Vehicle, op: VehicleOperatingPoint | str = "hover
     )
 
 
-def _mode_quantities(lam: complex) -> tuple[float, float, float]:
-    """Natural frequency [rad/s], damping ratio [-] and time constant ``-1/Re`` [s].
+#: A pole closer than this to the origin [1/s] is an integrator (position and heading at
+#: hover: round-off moves those exact zeros by about 1e-14 1/s, the slowest physical pole of
+#: the paper's AUV is near 0.1 1/s).
+INTEGRATOR_TOL = 1e-9
 
-    A pole within 1e-9 1/s of the origin is an integrator (round-off moves it by about
-    1e-14): frequency 0, damping undefined, time constant infinite.
+
+def modes(sys: ct.LTI) -> tuple[NDArray[np.complex128], NDArray[np.float64],
+                                NDArray[np.float64], NDArray[np.float64]]:
+    """Poles with natural frequency, damping ratio and time constant.
+
+    Natural frequency and damping are python-control's :meth:`control.LTI.damp` (a sampled
+    system's poles mapped to ``s = ln(z) / dt``); added here are the time constant
+    ``-1/Re(s)`` and the reading of a pole within :data:`INTEGRATOR_TOL` of the origin as an
+    integrator: frequency 0, damping undefined (``nan``), time constant infinite.
+
+    Parameters
+    ----------
+    sys : control.LTI
+        Continuous or sampled system (state space or transfer function).
+
+    Returns
+    -------
+    s : (n,) ndarray
+        Poles in the s-plane [1/s] (a sampled system's mapped by ``ln(z)/dt``), in the
+        order of ``sys.poles()``.
+    omega_n : (n,) ndarray
+        Natural frequency ``|s|`` [rad/s].
+    zeta : (n,) ndarray
+        Damping ratio ``-Re(s)/|s|`` [-].
+    tau : (n,) ndarray
+        Time constant ``-1/Re(s)`` [s].
     """
-    if abs(lam) < 1e-9:
-        return 0.0, np.nan, np.inf
-    wn = abs(lam)
-    zeta = -lam.real / wn if wn > 0 else np.nan
-    tau = -1.0 / lam.real if lam.real != 0 else np.inf
-    return wn, zeta, tau
+    with np.errstate(divide="ignore", invalid="ignore"):
+        wn, zeta, poles = sys.damp()
+        s = (np.log(poles.astype(complex)) / sys.dt if sys.isdtime(strict=True)
+             else poles.astype(complex))
+        tau = np.where(s.real != 0, -1.0 / s.real, np.inf)
+    integrator = np.abs(s) < INTEGRATOR_TOL
+    wn = np.where(integrator, 0.0, wn)
+    zeta = np.where(integrator, np.nan, zeta)
+    tau = np.where(integrator, np.inf, tau)
+    return s, wn, zeta, tau
+
+
+def match_poles(ref: NDArray[np.complex128], poles: NDArray[np.complex128]) -> NDArray[np.intp]:
+    """For each of ``poles``, the index of the same eigenvalue in ``ref``, one-to-one.
+
+    :func:`numpy.linalg.eig` and ``sys.poles()`` agree to round-off but not in order; the
+    least-total-distance assignment (:func:`scipy.optimize.linear_sum_assignment`) pairs
+    them, also within a repeated eigenvalue (nearest neighbour would pick one twice).
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    rows, cols = linear_sum_assignment(np.abs(poles[:, None] - ref[None, :]))
+    out = np.empty(len(poles), dtype=np.intp)
+    out[rows] = cols
+    return out
 
 
 def dominant_dofs(A: NDArray[np.float64], n_dof: int = 6,
@@ -487,7 +542,7 @@ def dominant_dofs(A: NDArray[np.float64], n_dof: int = 6,
     return lam, labels
 
 
-def _clean(lam: complex, tol: float = 1e-9) -> complex:
+def clean_pole(lam: complex, tol: float = 1e-9) -> complex:
     """A pole with round-off below ``tol`` set to zero in its real and imaginary parts."""
     lam = complex(lam)
     return complex(0.0 if abs(lam.real) < tol else lam.real,
@@ -510,14 +565,15 @@ def modes_table(lin: VehicleLinearization, name: str = "vehicle_modes") -> Table
         Columns ``pole_1_s`` (complex [1/s]), ``omega_n_rad_s``, ``zeta``, ``tau_s``
         (``-1/Re``; ``inf`` for the position and heading integrators), ``dof``.
     """
-    lam, labels = dominant_dofs(lin.A_analytic)
+    lam_eig, labels_eig = dominant_dofs(lin.A_analytic)
+    lam, wn, zeta, tau = modes(ct.ss(lin.A_analytic, lin.B_analytic, np.eye(12), 0))
+    labels = [labels_eig[i] for i in match_poles(lam_eig, lam)]
     order = np.lexsort((lam.imag, -lam.real))
     rows = []
     for k in order:
         if lam[k].imag < -1e-12:
             continue  # one row per complex pair
-        wn, zeta, tau = _mode_quantities(complex(lam[k]))
-        rows.append((_clean(lam[k]), wn, zeta, tau, labels[k]))
+        rows.append((clean_pole(lam[k]), wn[k], zeta[k], tau[k], labels[k]))
     return Table(
         name=name, columns=("pole_1_s", "omega_n_rad_s", "zeta", "tau_s", "dof"), rows=rows,
         caption=f"Open-loop vehicle modes about {lin.op.name}",
@@ -547,21 +603,26 @@ def per_dof_table(lin: VehicleLinearization, name: str = "vehicle_per_dof") -> T
     Table
     """
     lam, labels = dominant_dofs(lin.A_analytic)
+    s, _, _, tau = modes(ct.ss(lin.A_analytic, lin.B_analytic, np.eye(12), 0))
+    tau_all = np.empty_like(tau)
+    tau_all[match_poles(lam, s)] = tau  # time constants in the order of lam
     rows = []
     for i, dof in enumerate(DOF_LABELS):
         M, N, G = lin.mass[i, i], lin.damping[i, i], lin.stiffness[i, i]
         if G > 0:
             wn, zeta = np.sqrt(G / M), N / (2 * np.sqrt(G * M))
-            tau = 1.0 / (zeta * wn) if zeta > 0 else np.inf
+            tau_dec = 1.0 / (zeta * wn) if zeta > 0 else np.inf
             tf = ct.tf([1.0], [M, N, G])
         else:
-            wn, zeta, tau = np.nan, np.nan, (M / N if N > 0 else np.inf)
+            wn, zeta, tau_dec = np.nan, np.nan, (M / N if N > 0 else np.inf)
             tf = ct.tf([1.0], [M, N])
-        mine = [complex(lam[k]) for k in range(len(lam))
-                if dof in labels[k].split("+") and abs(lam[k]) > 1e-9 and lam[k].imag >= 0]
-        coupled = min(mine, key=lambda z: -z.real) if mine else complex(np.nan)
-        _, _, tau_c = _mode_quantities(coupled) if mine else (0, 0, np.nan)
-        rows.append((dof, M, N, G, tau, wn, zeta, coupled, tau_c,
+        mine = [k for k in range(len(lam))
+                if dof in labels[k].split("+") and abs(lam[k]) > INTEGRATOR_TOL
+                and lam[k].imag >= 0]
+        slowest = max(mine, key=lambda k: lam[k].real) if mine else None
+        coupled = complex(lam[slowest]) if mine else complex(np.nan)
+        tau_c = tau_all[slowest] if mine else np.nan
+        rows.append((dof, M, N, G, tau_dec, wn, zeta, coupled, tau_c,
                      _tf_text(tf)))
     return Table(
         name=name,
@@ -619,7 +680,7 @@ def restoring_modes_table(vehicle: Vehicle, lin: VehicleLinearization | None = N
     if np.any(lin.op.nu != 0):
         raise InputError("restoring_modes_table needs a hover linearisation")
     M, N, G = lin.mass, lin.damping, lin.stiffness
-    lam = lin.poles()
+    lam, wn_all, zeta_all, _ = modes(ct.ss(lin.A_analytic, lin.B_analytic, np.eye(12), 0))
     rows = []
     for dof, i, j in (("roll", 3, 1), ("pitch", 4, 0)):
         inertia, d, k = M[i, i], N[i, i], G[i, i]
@@ -627,12 +688,12 @@ def restoring_modes_table(vehicle: Vehicle, lin: VehicleLinearization | None = N
         zeta_dec = d / (2.0 * np.sqrt(k * inertia))
         cubic = np.polysub(np.polymul([M[j, j], N[j, j]], [inertia, d, k]),
                            [M[i, j] ** 2, 0, 0, 0])
-        roots = np.roots(cubic)
-        pair = roots[np.argmax(np.abs(roots.imag))]
-        pair = complex(pair.real, abs(pair.imag))
-        wn_c, zeta_c, _ = _mode_quantities(pair)
-        eig = lam[np.argmin(np.abs(lam - pair))]
-        wn_e, zeta_e, _ = _mode_quantities(complex(eig))
+        roots, wn_r, zeta_r, _ = modes(ct.tf([1.0], cubic))
+        k_pair = int(np.argmax(np.abs(roots.imag)))
+        pair = complex(roots[k_pair].real, abs(roots[k_pair].imag))
+        wn_c, zeta_c = wn_r[k_pair], zeta_r[k_pair]
+        k_eig = int(np.argmin(np.abs(lam - pair)))
+        wn_e, zeta_e = wn_all[k_eig], zeta_all[k_eig]
         rows.append((dof, k, inertia, d, wn_dec, zeta_dec, wn_c, zeta_c, wn_e, zeta_e))
     return Table(
         name="restoring_modes",
@@ -731,7 +792,7 @@ def vehicle_step_comparison(
     U[dof] = step
     dx_lin = np.asarray(ct.forced_response(lin.sys, timepts=t, inputs=U).outputs).T
     keep = [6, 7, 8, 9, 10, 11, 3, 4]
-    names = tuple(f"{STATE_NAMES[k]} [{_STATE_UNITS[k]}]" for k in keep)
+    names = tuple(f"{STATE_NAMES[k]} [{STATE_UNITS[k]}]" for k in keep)
     return StepComparison(
         label=f"{op.name}: step {DOF_NAMES[dof]} {step:+g}",
         t=t, step=float(step), outputs=names, nonlinear=dx_nl[:, keep].T,

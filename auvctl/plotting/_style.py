@@ -6,12 +6,9 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
 
-matplotlib.use("Agg") if matplotlib.get_backend().lower() == "agg" else None
-import matplotlib.pyplot as plt  # noqa: E402
-
-__all__ = ["style", "STYLE", "THRUSTER_COLORS", "save_figure"]
+__all__ = ["style", "STYLE", "THRUSTER_COLORS", "save_figure", "plain_log_ticks"]
 
 #: rc settings used by every auvctl figure.
 STYLE = {
@@ -60,3 +57,21 @@ def save_figure(fig: plt.Figure | plt.Axes, path_stem: str | Path,
         paths.append(path)
     plt.close(fig)
     return paths
+
+
+def plain_log_ticks(axis, lim: tuple[float, float]) -> None:
+    """Ticks 1, 2, 5, 10, ... written as plain numbers on a log axis.
+
+    Parameters
+    ----------
+    axis : matplotlib.axis.Axis
+        ``ax.xaxis`` or ``ax.yaxis`` of a log-scaled axes.
+    lim : (float, float)
+        The axis limits; only ticks inside them are set.
+    """
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
+    ticks = [m * 10.0**e for e in range(-3, 4) for m in (1, 2, 5)]
+    axis.set_ticks([t for t in ticks if lim[0] <= t <= lim[1]])
+    axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    axis.set_minor_formatter(NullFormatter())

@@ -16,7 +16,7 @@ from collections.abc import Mapping
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..results import SimulationResult
+from ..results import FaultRecord, SimulationResult
 from ._style import THRUSTER_COLORS, style
 
 __all__ = ["path_plot", "thrust_plot", "error_plot", "error_comparison_plot"]
@@ -37,27 +37,27 @@ def _plotted_error(result: SimulationResult) -> np.ndarray:
 
 def _title(result: SimulationResult) -> str:
     name = result.metadata.get("scenario") or "simulation"
-    return f"{name} ({result.metadata.get('allocator', '?')} allocation)"
+    return f"{name} ({result.allocator or '?'} allocation)"
 
 
-def _fault_label(fault: Mapping) -> str:
-    return f"{fault['thruster']} {fault['kind']} at {fault['time']:g} s"
+def _fault_label(fault: FaultRecord) -> str:
+    return f"{fault.thruster} {fault.kind} at {fault.time:g} s"
 
 
 def _mark_faults(ax: plt.Axes, result: SimulationResult, label: bool = False) -> None:
-    for i, fault in enumerate(result.metadata.get("faults", [])):
-        ax.axvline(fault["time"], color="0.25", lw=0.9, ls=":",
+    for i, fault in enumerate(result.faults):
+        ax.axvline(fault.time, color="0.25", lw=0.9, ls=":",
                    label=("fault" if i == 0 else None) if label else None)
-        delay = fault.get("detection_delay") or 0.0
+        delay = fault.detection_delay
         if delay:
-            ax.axvline(fault["time"] + delay, color="0.55", lw=0.9, ls="-.",
+            ax.axvline(fault.time + delay, color="0.55", lw=0.9, ls="-.",
                        label=("detected" if i == 0 else None) if label else None)
 
 
 def _annotate_faults(ax: plt.Axes, result: SimulationResult) -> None:
     """Name each fault at the top of ``ax`` next to its line."""
-    for fault in result.metadata.get("faults", []):
-        ax.annotate(_fault_label(fault), xy=(fault["time"], 1.0),
+    for fault in result.faults:
+        ax.annotate(_fault_label(fault), xy=(fault.time, 1.0),
                     xycoords=("data", "axes fraction"), xytext=(3, -2),
                     textcoords="offset points", ha="left", va="top", fontsize=7.5,
                     color="0.25", rotation=90)
@@ -86,19 +86,19 @@ def path_plot(result: SimulationResult, ax: plt.Axes | None = None) -> plt.Axes:
         ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], color="0.35", ls="--", lw=1.2,
                 label="reference")
         ax.plot(pos[:, 0], pos[:, 1], pos[:, 2], color="tab:blue", lw=1.6, label="vehicle")
-        wp = np.asarray(result.metadata.get("path", {}).get("waypoints_m", []), dtype=float)
+        wp = result.waypoints
         if wp.size:
             ax.scatter(wp[:, 0], wp[:, 1], wp[:, 2], color="0.35", s=14, depthshade=False,
                        label="waypoints")
         ax.scatter(*pos[0], color="tab:green", s=36, marker="o", depthshade=False,
                    label="start")
         ax.scatter(*pos[-1], color="tab:red", s=36, marker="s", depthshade=False, label="end")
-        for i, fault in enumerate(result.metadata.get("faults", [])):
-            k = int(np.searchsorted(result.t, fault["time"]))
+        for i, fault in enumerate(result.faults):
+            k = int(np.searchsorted(result.t, fault.time))
             k = min(k, len(result.t) - 1)
             ax.scatter(*pos[k], color="black", marker="x", s=50, depthshade=False,
                        label="faults" if i == 0 else None)
-            ax.text(*pos[k], f"  {fault['thruster']} ({fault['time']:g} s)", fontsize=8)
+            ax.text(*pos[k], f"  {fault.thruster} ({fault.time:g} s)", fontsize=8)
         ax.set_xlabel("x (north) [m]")
         ax.set_ylabel("y (east) [m]")
         ax.set_zlabel("z (down) [m]")
@@ -131,7 +131,7 @@ def thrust_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.
     """
     names = result.thruster_names
     m = len(names)
-    t_max = result.metadata.get("thrust_max_N")
+    t_max = result.thrust_max if result.thrust_max.size else None
     with style():
         if fig is None:
             fig = plt.figure(figsize=(7.5, 1.2 + 1.9 * ((m + 1) // 2)), layout="constrained")
@@ -172,8 +172,8 @@ def thrust_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.
                 labels.append(lab)
         fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 5),
                    fontsize=8)
-        bound = f"; bounds +-{t_max[0]:.1f} N outside the axes" if t_max and np.max(
-            np.abs(result.thrust)) < 0.87 * t_max[0] else ""
+        outside = t_max is not None and np.max(np.abs(result.thrust)) < 0.87 * t_max[0]
+        bound = f"; bounds +-{t_max[0]:.1f} N outside the axes" if outside else ""
         fig.suptitle("Thruster forces: " + _title(result) + bound, fontsize=10)
     return fig
 
@@ -217,7 +217,7 @@ def error_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.F
         _annotate_faults(axes[0, 1], result)
         for ax in axes[2]:
             ax.set_xlabel("time t [s]")
-        if result.metadata.get("faults"):
+        if result.faults:
             axes[0, 0].legend(loc="upper left", fontsize=8)
         fig.suptitle("Tracking error per degree of freedom: " + _title(result), fontsize=10)
     return fig

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 
-from ..thruster_test import ThrusterTestResult
+from ..thruster_runs import ThrusterTestResult
 from ._style import style
 
 __all__ = ["thruster_test_plot"]
@@ -22,7 +22,7 @@ def thruster_test_plot(result: ThrusterTestResult, fig: plt.Figure | None = None
     Parameters
     ----------
     result : ThrusterTestResult
-        Output of :func:`auvctl.thruster_test.run_thruster_test`.
+        Output of :func:`auvctl.thruster_runs.run_thruster_test`.
     fig : matplotlib.figure.Figure, optional
         Figure to draw on; a new one (7 x 4.5 in) if omitted.
 

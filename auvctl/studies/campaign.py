@@ -1,4 +1,4 @@
-"""Study: fault campaigns over the paper's mission (issue 6).
+"""Study: fault campaigns over the paper's mission.
 
 Three built-in campaigns: every single and double horizontal fault at five times with the
 pseudo-inverse and the QP (``horizontal-faults``); the same fault sets with the allocator
@@ -13,10 +13,17 @@ from pathlib import Path
 
 import numpy as np
 
-from ..campaign import Campaign, parse_campaign, run_campaign, summarize
+from ..campaign import (
+    Campaign,
+    errors_by_fault_set,
+    parse_campaign,
+    run_campaign,
+    success_by_delay,
+    summarize,
+)
 from ..config import read_toml, resolve_file
 from ..plotting._style import save_figure
-from ..plotting.faults import campaign_error_plot, success_delay_plot
+from ..plotting.campaign import campaign_error_plot, success_delay_plot
 from ..tables import Table
 from . import FigureOut, StudyResult, TableOut
 
@@ -111,7 +118,7 @@ def run(out: Path, quick: bool = False) -> StudyResult:
     # 1. Every single and double horizontal fault, pinv against the QP.
     hf = _load("horizontal-faults", quick)
     r1 = run_campaign(hf, out / hf.name, overwrite=True)
-    ax = campaign_error_plot(r1.rows, limit=hf.runs[0].success["max_error"])
+    ax = campaign_error_plot(errors_by_fault_set(r1.rows), limit=hf.runs[0].success["max_error"])
     save_figure(ax.figure, out / "max_error_by_fault_set")
     allocs = sorted({r["allocator"] for r in r1.rows})
     same = all(
@@ -137,7 +144,7 @@ def run(out: Path, quick: bool = False) -> StudyResult:
     # 2. Success rate against the detection delay.
     dd = _load("detection-delay", quick)
     r2 = run_campaign(dd, out / dd.name, overwrite=True)
-    save_figure(success_delay_plot(r2.rows), out / "success_vs_delay")
+    save_figure(success_delay_plot(success_by_delay(r2.rows)), out / "success_vs_delay")
     res.figures.append(FigureOut(
         "success_vs_delay",
         "Share of runs reaching the end of the path (left) and the worst position error "

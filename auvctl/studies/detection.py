@@ -1,4 +1,4 @@
-"""Study: fault detection and isolation from the motor current (issue 6).
+"""Study: fault detection and isolation from the motor current.
 
 Current signature of each fault kind, detection delay, misses and false alarms over noise
 seeds at hover and cruise, the smallest detectable loss of effectiveness, a ROC-style curve
@@ -26,7 +26,7 @@ from ..faults import FaultSchedule, OracleHealthEstimator, ThrusterFault
 from ..guidance import WaypointPath
 from ..params import load_vehicle
 from ..plotting._style import save_figure
-from ..plotting.faults import (
+from ..plotting.detection import (
     detectability_plot,
     detection_delay_plot,
     residual_plot,
@@ -38,7 +38,7 @@ from ..tables import Table
 from ..thruster import thrust_to_voltage
 from . import FigureOut, StudyResult, TableOut
 
-__all__ = ["TITLE", "KINDS", "run"]
+__all__ = ["TITLE", "KINDS", "kind_label", "run"]
 
 TITLE = "Fault detection and isolation from the motor current"
 
@@ -54,8 +54,21 @@ KINDS: tuple[tuple[str, dict], ...] = (
 _SHORT = {"effectiveness": "e", "resistance_scale": "Ra x", "torque_scale": "Q x"}
 
 
-def _label(kind: str, options: dict) -> str:
-    """``"damaged\npropeller\ne 0.5"``: a kind with its options, wrapped for tick labels."""
+def kind_label(kind: str, options: dict) -> str:
+    """``"damaged\npropeller\ne 0.5"``: a kind with its options, wrapped for tick labels.
+
+    Parameters
+    ----------
+    kind : str
+        A key of :data:`auvctl.faults.FAULT_KINDS`.
+    options : dict
+        The kind's options (abbreviated: ``e`` effectiveness, ``Ra x``, ``Q x``).
+
+    Returns
+    -------
+    str
+        Label with one word per line; the paper's two kinds are marked ``(paper)``.
+    """
     text = kind.replace("_", "\n") + ("\n(paper)" if kind in ("total", "partial") else "")
     if options:
         text += "\n" + ", ".join(f"{_SHORT.get(k, k)} {v:g}" for k, v in options.items())
@@ -106,7 +119,7 @@ def run(out: Path, quick: bool = False) -> StudyResult:
     sigs = {}
     for kind, opts in KINDS:
         s = steady_signature(kind, opts, V_cruise, p)
-        sigs[_label(kind, opts)] = s
+        sigs[kind_label(kind, opts)] = s
         sig_table.add_row([kind, ", ".join(f"{k}={v:g}" for k, v in opts.items()), s["i0"],
                            s["i"], 100 * s["di_rel"], 100 * (s["n"] / s["n0"] - 1), s["rE"],
                            s["T"]])
@@ -131,9 +144,9 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         for kind, opts in KINDS:
             st = evaluate_detector(p, kind, opts, thrust=ops[op], seeds=range(n_seeds),
                                    variation=0.1)
-            st = replace(st, kind=_label(kind, opts))
+            st = replace(st, kind=kind_label(kind, opts))
             row.append(st)
-            delay_table.add_row([op, _label(kind, opts).replace("\n", " "), st.runs,
+            delay_table.add_row([op, kind_label(kind, opts).replace("\n", " "), st.runs,
                                  st.detected, st.missed, st.false_alarms, st.isolated,
                                  st.median_delay, st.max_delay])
     delay_table.save(out / "detection_delays")

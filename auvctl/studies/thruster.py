@@ -11,7 +11,7 @@ from ..plotting._style import save_figure
 from ..plotting.thruster import thruster_test_plot
 from ..tables import Table
 from ..thruster import armature_current, steady_speed, thrust, time_constant
-from ..thruster_test import run_thruster_test, step_rise_time
+from ..thruster_runs import run_thruster_test, step_rise_time
 from . import Comparison, FigureOut, StudyResult, TableOut
 
 __all__ = ["TITLE", "run"]

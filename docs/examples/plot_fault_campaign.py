@@ -22,12 +22,18 @@ import textwrap
 from pathlib import Path
 
 import auvctl
-from auvctl.campaign import load_campaign, read_table, run_campaign, summarize
-from auvctl.plotting.faults import campaign_error_plot
+from auvctl.campaign import (
+    errors_by_fault_set,
+    load_campaign,
+    read_table,
+    run_campaign,
+    summarize,
+)
+from auvctl.plotting.campaign import campaign_error_plot
 
 root = Path(auvctl.__file__).resolve().parents[1]  # the source tree
 rows = read_table(root / "docs" / "benchmarks" / "campaign_runs.csv")
-campaign_error_plot(rows, limit=2.0)
+campaign_error_plot(errors_by_fault_set(rows), limit=2.0)
 
 # %%
 print(summarize(rows).to_markdown(3))

@@ -31,7 +31,7 @@ from auvctl.detection import (
 from auvctl.faults import FaultSchedule, ThrusterFault
 from auvctl.guidance import WaypointPath
 from auvctl.params import load_vehicle
-from auvctl.plotting.faults import (
+from auvctl.plotting.detection import (
     detectability_plot,
     detection_delay_plot,
     residual_plot,
@@ -39,14 +39,14 @@ from auvctl.plotting.faults import (
     signature_plot,
 )
 from auvctl.simulation import simulate
-from auvctl.studies.detection import KINDS, _label
+from auvctl.studies.detection import KINDS, kind_label
 from auvctl.thruster import thrust_to_voltage
 
 vehicle = load_vehicle("paper-auv")
 p = vehicle.thruster_params.take(0)
 ops = operating_points(vehicle)
 V = float(thrust_to_voltage(ops["cruise"], p))
-signature_plot({_label(k, o): steady_signature(k, o, V, p) for k, o in KINDS}, V)
+signature_plot({kind_label(k, o): steady_signature(k, o, V, p) for k, o in KINDS}, V)
 
 # %%
 # A dead drive in the closed loop
@@ -68,7 +68,7 @@ residual_plot(est.detector.history, 3, 4.0, est.detections, t_range=(2.0, 7.0))
 # ("total", "partial") do not change the current and are never detected.
 stats = {f"{op} ({ops[op]:.1f} N)": [
     replace(evaluate_detector(p, k, o, thrust=ops[op], seeds=range(30), variation=0.1),
-            kind=_label(k, o)) for k, o in KINDS] for op in ("hover", "cruise")}
+            kind=kind_label(k, o)) for k, o in KINDS] for op in ("hover", "cruise")}
 detection_delay_plot(stats)
 
 # %%

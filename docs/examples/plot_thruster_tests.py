@@ -11,7 +11,7 @@ thrust reaches ±79.2 N, the paper's "around 80 N".
 # Load the paper's vehicle and take thruster T1's parameters.
 from auvctl import load_vehicle
 from auvctl.plotting.thruster import thruster_test_plot
-from auvctl.thruster_test import run_thruster_test
+from auvctl.thruster_runs import run_thruster_test
 
 vehicle = load_vehicle("paper-auv")
 p = vehicle.thruster_params.take(0)

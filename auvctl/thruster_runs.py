@@ -1,11 +1,17 @@
-"""Open-loop thruster tests: the response of the thruster model to a voltage waveform.
+"""Open-loop thruster runs: thrusters driven by a given voltage, without the vehicle.
 
-The paper validates its thruster model with a slow triangular +-24 V input (Fig. 4, period
-about 80 s) and a square +-24 V input (Fig. 5, period about 8 s); a step from rest gives the
-time constant. :func:`run_thruster_test` integrates the rotor dynamics
-(:func:`auvctl.thruster.thruster_rhs`) with :func:`scipy.integrate.solve_ivp` piecewise
-between the waveform's corners, so the kinks and jumps of the input never fall inside a
-step.
+Two kinds of run, both integrating the rotor physics of :mod:`auvctl.thruster`:
+
+- the paper's thruster tests (:func:`run_thruster_test`): one thruster under a test
+  waveform. The paper validates its thruster model with a slow triangular +-24 V input
+  (Fig. 4, period about 80 s) and a square +-24 V input (Fig. 5, period about 8 s); a step
+  from rest gives the time constant. :func:`run_thruster_test` integrates the rotor
+  dynamics (:func:`auvctl.thruster.thruster_rhs`) with :func:`scipy.integrate.solve_ivp`
+  piecewise between the waveform's corners, so the kinks and jumps of the input never fall
+  inside a step;
+- sampled runs of ``m`` thrusters (:func:`simulate_thrusters`, :class:`ThrusterRun`):
+  voltages held between samples, optionally a fault condition from a given time on (the
+  plant behind the detector evaluation of :mod:`auvctl.detection`).
 """
 
 from __future__ import annotations
@@ -18,17 +24,20 @@ from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
 from .exceptions import InputError
+from .faults import ThrusterCondition, condition_for
 from .thruster import (
     ThrusterParams,
     armature_current,
     electrical_power,
+    rotor_step,
     steady_speed,
     thrust,
     thruster_rhs,
+    time_constant,
 )
 
 __all__ = ["Waveform", "voltage_waveform", "ThrusterTestResult", "run_thruster_test",
-           "step_rise_time", "WAVEFORMS"]
+           "step_rise_time", "WAVEFORMS", "ThrusterRun", "simulate_thrusters"]
 
 Waveform = Literal["triangle", "square", "step"]
 #: The waveforms :func:`voltage_waveform` knows.
@@ -238,8 +247,6 @@ def step_rise_time(p: ThrusterParams, amplitude: float, fraction: float = 0.63) 
     if V == 0:
         raise InputError("amplitude [V]: a step to 0 V has no rise time")
     n_final = float(steady_speed(V, p))
-    from .thruster import time_constant
-
     duration = 40.0 * float(time_constant(n_final, p))
     res = run_thruster_test(p, "step", V, period=1.0, duration=duration,
                             samples_per_second=10000.0 / duration)
@@ -247,3 +254,100 @@ def step_rise_time(p: ThrusterParams, amplitude: float, fraction: float = 0.63) 
     frac = res.thrust / T_final
     k = int(np.argmax(frac >= fraction))
     return float(np.interp(fraction, frac[k - 1 : k + 1], res.t[k - 1 : k + 1]))
+
+
+@dataclass(frozen=True)
+class ThrusterRun:
+    """Time series of ``m`` thrusters driven open loop (one lane per noise seed).
+
+    Attributes
+    ----------
+    t : (N,) ndarray
+        Sample times [s]; sample 0 is the start.
+    V : (N, m) ndarray
+        Voltage held over the interval that ends at each sample [V] (row 0: the first).
+    n : (N, m) ndarray
+        True propeller speeds [rps].
+    current : (N, m) ndarray
+        True armature currents at each sample under the voltage held before it [A].
+    t_fault : float or None
+        Fault time [s], or ``None`` for a fault-free run.
+    """
+
+    t: NDArray[np.float64]
+    V: NDArray[np.float64]
+    n: NDArray[np.float64]
+    current: NDArray[np.float64]
+    t_fault: float | None
+
+
+def simulate_thrusters(
+    plant: ThrusterParams,
+    V: NDArray[np.float64],
+    dt: float,
+    duration: float,
+    fault: tuple[str, dict] | None = None,
+    t_fault: float | None = None,
+) -> ThrusterRun:
+    """Drive ``m`` thrusters with voltage series ``V`` and a fault on all of them at ``t_fault``.
+
+    Each lane is an independent thruster (the lanes differ in their voltage and, if
+    ``plant`` holds ``(m,)`` arrays, in their parameters). The rotor is integrated by RK4
+    with 2.5 ms steps -- independently of the detector's own model, which uses the
+    closed-form solution -- and the fault, if any, switches the condition at ``t_fault``
+    exactly (the interval is split there).
+
+    Parameters
+    ----------
+    plant : ThrusterParams
+        True thruster parameters, scalars or ``(m,)`` arrays.
+    V : (N, m) ndarray
+        Voltage held over each interval ``(t_{k-1}, t_k]``; row 0 is unused [V].
+    dt : float
+        Sample period [s].
+    duration : float
+        Length [s]; ``N = round(duration / dt) + 1``.
+    fault : (kind, options), optional
+        Fault applied to every lane at ``t_fault``.
+    t_fault : float, optional
+        Fault time [s].
+
+    Returns
+    -------
+    ThrusterRun
+    """
+    N = int(round(duration / dt)) + 1
+    V = np.asarray(V, dtype=float)
+    if V.ndim != 2 or V.shape[0] != N:
+        raise InputError(f"simulate_thrusters: V: expected an ({N}, m) array for "
+                         f"{duration:g} s at {dt:g} s, got shape {V.shape}")
+    m = V.shape[1]
+    t = np.arange(N) * dt
+    nominal = ThrusterCondition.nominal(m)
+    faulty = condition_for(m, {j: fault for j in range(m)}) if fault else nominal
+    n = np.zeros((N, m))
+    cur = np.zeros((N, m))
+    plant_R = {id(nominal): nominal.resistance_params(plant),
+               id(faulty): faulty.resistance_params(plant)}
+
+    def current(cond: ThrusterCondition, nk: NDArray, Vk: NDArray) -> NDArray:
+        return armature_current(nk, Vk, plant_R[id(cond)])
+
+    coef = {id(nominal): nominal.rotor_coefficients(plant),
+            id(faulty): faulty.rotor_coefficients(plant)}
+    for k in range(1, N):
+        t0, t1 = t[k - 1], t[k]
+        x = n[k - 1]
+        pieces = [(t0, t1, nominal if t_fault is None or t0 < t_fault - 1e-12 else faulty)]
+        if fault and t_fault is not None and t0 < t_fault < t1 - 1e-12:
+            pieces = [(t0, t_fault, nominal), (t_fault, t1, faulty)]
+        elif fault and t_fault is not None and t0 >= t_fault - 1e-12:
+            pieces = [(t0, t1, faulty)]
+        for a_, b_, cond in pieces:
+            x = rotor_step(x, V[k], coef[id(cond)], b_ - a_, jammed=cond.jammed,
+                           max_step=0.0025)
+        n[k] = x
+        cond = pieces[-1][2]
+        cur[k] = current(cond, x, V[k])
+    cur[0] = current(nominal, n[0], V[0])
+    return ThrusterRun(t, V, n, cur, t_fault if fault else None)

@@ -1,15 +1,16 @@
-"""Figures of fault detection and fault campaigns (issue 6)."""
+"""Figures of fault detection: current signatures, residuals, detection delays,
+detectability and ROC-style curves (drawing only; the numbers come from
+:mod:`auvctl.detection`)."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
 
 from ..detection import Detection, DetectionStats, RocPoint
-from ._style import THRUSTER_COLORS, save_figure, style
+from ._style import THRUSTER_COLORS, plain_log_ticks, style
 
 __all__ = [
     "signature_plot",
@@ -17,13 +18,7 @@ __all__ = [
     "detection_delay_plot",
     "detectability_plot",
     "roc_plot",
-    "campaign_error_plot",
-    "success_delay_plot",
-    "save_campaign_figures",
 ]
-
-_ALLOC_COLORS = {"pinv": "tab:blue", "pinv-scaled": "tab:cyan", "closed-form": "tab:purple",
-                 "qp": "tab:orange", "fast-qp": "tab:red"}
 
 
 def signature_plot(signatures: Mapping[str, Mapping[str, float]], V: float,
@@ -212,7 +207,7 @@ def detectability_plot(thrusts: Sequence[float], losses: Mapping[str, Sequence[f
                         xycoords=("data", "axes fraction"), ha="left", va="top", fontsize=8,
                         xytext=(3, 0), textcoords="offset points")
         ax.set_xscale("log")
-        _plain_log_ticks(ax.xaxis, ax.get_xlim())
+        plain_log_ticks(ax.xaxis, ax.get_xlim())
         ax.set_xlabel("operating thrust before the fault [N]")
         ax.set_ylabel("smallest detected loss 1 - e [%]")
         ax.set_ylim(0, 105)
@@ -258,162 +253,3 @@ def roc_plot(curves: Mapping[str, Sequence[RocPoint]], ax: plt.Axes | None = Non
         ax.legend(fontsize=8, loc="lower right")
         ax.set_title("Threshold scaled by x (1 = default)", fontsize=10)
     return ax
-
-
-def _plain_log_ticks(axis, lim: tuple[float, float]) -> None:
-    """Ticks 1, 2, 5, 10, ... written as plain numbers on a log axis."""
-    from matplotlib.ticker import FuncFormatter, NullFormatter
-
-    ticks = [m * 10.0**e for e in range(-3, 4) for m in (1, 2, 5)]
-    axis.set_ticks([t for t in ticks if lim[0] <= t <= lim[1]])
-    axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-    axis.set_minor_formatter(NullFormatter())
-
-
-def _set_order(rows: Sequence[dict]) -> list[str]:
-    sets = {r["fault_set"] or "none" for r in rows}
-    return sorted(sets, key=lambda s: (0 if s == "none" else len(s.split("+")), s))
-
-
-def campaign_error_plot(rows: Sequence[dict], ax: plt.Axes | None = None,
-                        metric: str = "max_position_error_after_fault_m",
-                        limit: float | None = None) -> plt.Axes:
-    """Position error per fault set, one marker per run, per allocator side by side.
-
-    Parameters
-    ----------
-    rows : sequence of dict
-        Campaign rows.
-    ax : matplotlib.axes.Axes, optional
-        Axes to draw on.
-    metric : str, default "max_position_error_after_fault_m"
-        Column to show [m].
-    limit : float, optional
-        A success limit to draw [m].
-
-    Returns
-    -------
-    matplotlib.axes.Axes
-    """
-    with style():
-        if ax is None:
-            _, ax = plt.subplots(figsize=(7.5, 4.0), layout="constrained")
-        order = _set_order(rows)
-        allocs = sorted({r["allocator"] for r in rows})
-        w = 0.8 / max(1, len(allocs))
-        for k, alloc in enumerate(allocs):
-            color = _ALLOC_COLORS.get(alloc, THRUSTER_COLORS[k])
-            for i, fs in enumerate(order):
-                vals = [r[metric] for r in rows if (r["fault_set"] or "none") == fs
-                        and r["allocator"] == alloc and r["status"] == "ok"
-                        and r[metric] is not None]
-                if not vals:
-                    continue
-                x = i + (k - (len(allocs) - 1) / 2) * w
-                ax.bar(x, max(vals), w * 0.9, color=color, alpha=0.35,
-                       label=f"{alloc}: worst" if i == 0 else None)
-                jitter = np.linspace(-0.25, 0.25, len(vals)) * w
-                ax.plot(x + jitter, vals, "o", ms=3, color=color,
-                        label=f"{alloc}: each run" if i == 0 else None)
-            failed = [i for i, fs in enumerate(order) if any(
-                (r["fault_set"] or "none") == fs and r["allocator"] == alloc
-                and r["status"] != "ok" for r in rows)]
-            for i in failed:
-                ax.annotate("failed run(s)", (i, 0), fontsize=7, rotation=90, ha="center")
-        if limit is not None:
-            ax.axhline(limit, color="tab:red", ls="--", lw=0.9, label=f"limit {limit:g} m")
-        ax.set_xticks(range(len(order)), order, rotation=30)
-        ax.set_xlabel("failed thrusters")
-        ax.set_ylabel("max position error after the fault [m]"
-                      if metric == "max_position_error_after_fault_m" else metric)
-        vals = [r[metric] for r in rows if r["status"] == "ok" and r[metric]]
-        if vals and max(vals) / max(min(vals), 1e-9) > 10:
-            ax.set_yscale("log")
-            _plain_log_ticks(ax.yaxis, ax.get_ylim())
-        ax.legend(fontsize=8, ncols=2)
-    return ax
-
-
-def success_delay_plot(rows: Sequence[dict], fig: plt.Figure | None = None) -> plt.Figure:
-    """Success rate and worst error after the fault against the detection delay.
-
-    One line per number of failed thrusters and allocator.
-
-    Parameters
-    ----------
-    rows : sequence of dict
-        Campaign rows (oracle runs with a ``detection_delay_s``).
-    fig : matplotlib.figure.Figure, optional
-        Figure to draw on (two panels side by side).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    with style():
-        if fig is None:
-            fig = plt.figure(figsize=(8.5, 3.6), layout="constrained")
-        a1, a2 = fig.subplots(1, 2, sharex=True)
-        rows = [r for r in rows if r["detection_delay_s"] is not None]
-        groups: dict[tuple[int, str], dict[float, list[dict]]] = {}
-        for r in rows:
-            g = groups.setdefault((r["n_faults"], r["allocator"]), {})
-            g.setdefault(float(r["detection_delay_s"]), []).append(r)
-        markers = ["o", "s", "^", "D"]
-        for k, ((nf, alloc), g) in enumerate(sorted(groups.items())):
-            d = sorted(g)
-            rate = [100 * np.mean([bool(r["success"]) for r in g[x]]) for x in d]
-            worst = [max((r["max_position_error_after_fault_m"] for r in g[x]
-                          if r["status"] == "ok"), default=np.nan) for x in d]
-            kw = dict(marker=markers[nf % 4], ms=4, ls="-" if nf == 1 else "--",
-                      color=_ALLOC_COLORS.get(alloc, THRUSTER_COLORS[k]),
-                      label=f"{nf} failed thruster{'s' if nf != 1 else ''}, {alloc} "
-                            f"({len(g[d[0]])} runs each)")
-            a1.plot(d, rate, **kw)
-            a2.plot(d, worst, **kw)
-        a1.set_xlabel("detection delay [s]")
-        a2.set_xlabel("detection delay [s]")
-        a1.set_ylabel("runs reaching the end of the path [%]")
-        a1.set_ylim(-3, 103)
-        a2.set_ylabel("worst max error after the fault [m]")
-        a2.set_yscale("log")
-        _plain_log_ticks(a2.yaxis, a2.get_ylim())
-        a1.legend(fontsize=8, loc="lower left")
-    return fig
-
-
-def save_campaign_figures(rows: Sequence[dict], out: str | Path,
-                          limit: float | None = None) -> list[tuple[str, str]]:
-    """Write the summary figures of a campaign (PNG and SVG) into ``out``.
-
-    Parameters
-    ----------
-    rows : sequence of dict
-        Campaign rows.
-    out : str or pathlib.Path
-        Folder.
-    limit : float, optional
-        Success limit on the error after the fault [m], drawn on the error figure.
-
-    Returns
-    -------
-    list of (str, str)
-        ``(stem, caption)`` of each figure written.
-    """
-    out = Path(out)
-    written = []
-    ok = [r for r in rows if r["status"] == "ok"]
-    if ok:
-        ax = campaign_error_plot(rows, limit=limit)
-        save_figure(ax.figure, out / "max_error_by_fault_set")
-        written.append(("max_error_by_fault_set",
-                        "Largest position error after the fault for each set of failed "
-                        "thrusters; one marker per run (fault times and other inputs), bars "
-                        "the worst, one colour per allocator."))
-    delays = {r["detection_delay_s"] for r in rows if r["detection_delay_s"] is not None}
-    if len(delays) > 1:
-        save_figure(success_delay_plot(rows), out / "success_vs_delay")
-        written.append(("success_vs_delay",
-                        "Share of runs that reach the end of the path against the delay "
-                        "between the fault and the allocator's reconfiguration."))
-    return written

@@ -1,0 +1,3 @@
+"""The version of auvctl (one place; the package, the CLI and the report read it)."""
+
+__version__ = "0.1.0"

@@ -1,0 +1,235 @@
+"""One campaign run: what it is (:class:`RunSpec`), the scenario it becomes, and its row.
+
+A run is the campaign's base :class:`~auvctl.scenario.Scenario` (already parsed and
+validated) with its faults, allocator and ocean current replaced
+(:func:`dataclasses.replace`), simulated on a plant whose coefficients may be drawn about the
+model (:func:`~auvctl.campaign.perturb.perturb_vehicle`), with the oracle or the
+current-based detector as the allocator's health estimate. The base scenario's
+``[allocator]`` options (weights, ``dof_weights``, solver settings) go to every run's
+allocator. :func:`execute_run` never raises: a run that fails is a row with its error.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from ..exceptions import ParameterError
+from ..faults import FaultSchedule, ThrusterFault
+from ..scenario import Scenario
+from .perturb import perturb_vehicle
+from .rows import RunRow
+
+__all__ = ["RunSpec", "run_scenario", "execute_run", "failed_row", "first_line"]
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Everything one run needs (picklable: it goes to worker processes and Dask workers).
+
+    Attributes
+    ----------
+    index : int
+        Position in the campaign (0-based).
+    run_id : str
+        ``"<index>-<hash of the inputs>"``; the key of the row in ``runs.jsonl``.
+    seed : int
+        The run's seed (parameter draws, sensor noise).
+    inputs : dict
+        The varied values: ``fault_set`` (thruster names), ``fault_time_s``, ``kind``,
+        ``kind_options``, ``fault_kind`` (label), ``allocator``, ``health``,
+        ``detection_delay_s``, ``ocean_current`` [m/s], ``parameter_uncertainty``.
+    scenario : Scenario
+        The base scenario with the campaign's overrides applied, without faults (each run
+        sets its own).
+    detector : dict
+        Detector settings (``DetectorSettings`` fields) and ``noise_current`` [A],
+        ``noise_speed`` [rps].
+    success : dict
+        ``final_error`` and ``max_error`` [m].
+    stagger : float
+        Time between successive faults of the set [s].
+    source : str
+        Campaign file name, for error messages.
+    """
+
+    index: int
+    run_id: str
+    seed: int
+    inputs: dict
+    scenario: Scenario
+    detector: dict
+    success: dict
+    stagger: float = 0.0
+    source: str = "<campaign>"
+
+
+def first_line(exc: BaseException) -> str:
+    """The first line of an exception's message (``""`` if it has none).
+
+    Parameters
+    ----------
+    exc : BaseException
+        The exception.
+    """
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else ""
+
+
+def _describe_inputs(inp: dict) -> str:
+    fs = "+".join(inp["fault_set"]) or "no fault"
+    return (f"{fs} {inp['fault_kind']} at {inp['fault_time_s']} s, {inp['allocator']}, "
+            f"{inp['health']}")
+
+
+def run_scenario(spec: RunSpec) -> Scenario:
+    """The run's scenario: the base scenario with the run's faults, allocator and current.
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run.
+
+    Returns
+    -------
+    Scenario
+        ``spec.scenario`` with ``faults`` (one per thruster of the set, ``stagger`` apart,
+        with the run's kind, options and oracle delay), ``allocator`` and
+        ``ocean_current`` replaced; everything else, the allocator options included, as in
+        the base scenario.
+
+    Raises
+    ------
+    ParameterError
+        If a fault is invalid or falls after the end of the run; the message names the
+        campaign file and the run.
+    """
+    inp = spec.inputs
+    base = spec.scenario
+    where = f"{spec.source}: run {spec.run_id} ({_describe_inputs(inp)})"
+    faults = []
+    try:
+        for j, name in enumerate(inp["fault_set"]):
+            t = inp["fault_time_s"] + j * spec.stagger
+            if not 0 <= t <= base.duration:
+                raise ParameterError(
+                    f"the fault on {name} at {t:g} s is outside the run; expected a time in "
+                    f"[0, {base.duration:g}] s")
+            faults.append(ThrusterFault(
+                thruster=base.vehicle.thruster_index(name), time=t, kind=inp["kind"],
+                options=dict(inp["kind_options"]),
+                detection_delay=inp["detection_delay_s"] or 0.0))
+    except ParameterError as exc:
+        raise ParameterError(f"{where}: {exc}") from exc
+    return replace(base, faults=FaultSchedule(tuple(faults)), allocator=inp["allocator"],
+                   ocean_current=np.array(inp["ocean_current"], dtype=float))
+
+
+def _empty_row(spec: RunSpec) -> RunRow:
+    inp = spec.inputs
+    cur = inp["ocean_current"]
+    return RunRow(
+        run_id=spec.run_id, index=spec.index, seed=spec.seed,
+        fault_set="+".join(inp["fault_set"]), n_faults=len(inp["fault_set"]),
+        fault_time_s=inp["fault_time_s"], fault_kind=inp["fault_kind"],
+        allocator=inp["allocator"], health=inp["health"],
+        detection_delay_s=inp["detection_delay_s"], current_north_m_s=cur[0],
+        current_east_m_s=cur[1], current_down_m_s=cur[2],
+        parameter_uncertainty=inp["parameter_uncertainty"], error="",
+    )
+
+
+def failed_row(spec: RunSpec, exc: BaseException) -> RunRow:
+    """The row of a run that could not run: its inputs, ``status = "error"`` and the error.
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run.
+    exc : BaseException
+        What went wrong (e.g. a Dask worker killed).
+    """
+    row = _empty_row(spec)
+    row.status, row.success = "error", False
+    row.error = f"{type(exc).__name__}: {exc}"[:500]
+    return row
+
+
+def execute_run(spec: RunSpec) -> RunRow:
+    """Run one campaign run; never raises: a failure is returned as a row with its error.
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run.
+
+    Returns
+    -------
+    RunRow
+        Its record: ``status`` is ``"ok"`` or ``"error"``.
+    """
+    row = _empty_row(spec)
+    t0 = time.perf_counter()
+    try:
+        _simulate_run(spec, row)
+        row.status = "ok"
+    except Exception as exc:  # noqa: BLE001 -- a failed run is data, not a crash
+        row.status = "error"
+        row.success = False
+        row.error = f"{type(exc).__name__}: {first_line(exc)}"
+    row.wall_time_s = time.perf_counter() - t0
+    return row
+
+
+def _simulate_run(spec: RunSpec, row: RunRow) -> None:
+    from ..detection import DetectorHealthEstimator, DetectorSettings, SensorNoise
+
+    scenario = run_scenario(spec)
+    inp = spec.inputs
+    allocator = scenario.make_allocator()  # built on the nominal model
+    plant = perturb_vehicle(scenario.vehicle, inp["parameter_uncertainty"], spec.seed)
+    kwargs: dict[str, Any] = {}
+    estimator = None
+    if inp["health"] == "detector":
+        settings = DetectorSettings(**{k: v for k, v in spec.detector.items()
+                                       if not k.startswith("noise_")})
+        noise = SensorNoise(spec.detector["noise_current"], spec.detector["noise_speed"],
+                            seed=spec.seed)
+        estimator = DetectorHealthEstimator(settings, noise,
+                                            params=scenario.vehicle.thruster_params)
+        kwargs["health_estimator"] = estimator
+    result = replace(scenario, vehicle=plant).run(allocator=allocator, **kwargs)
+    met = result.metrics()
+    row.final_position_error_m = met["final_position_error_m"]
+    row.max_position_error_m = met["max_position_error_norm_m"]
+    row.rms_position_error_m = float(math.sqrt(sum(v**2 for v in met["rms_error_m"].values())))
+    row.max_abs_heading_error_rad = met["max_abs_heading_error_rad"]
+    row.saturated_time_s = met["saturated_time_s"]
+    row.energy_J = met["energy_J"]
+    t_fault = inp["fault_time_s"] if inp["fault_set"] else None
+    if t_fault is not None and t_fault < result.t[-1]:
+        row.max_position_error_after_fault_m = result.window(
+            t_fault, float(result.t[-1])).metrics()["max_position_error_norm_m"]
+    else:
+        row.max_position_error_after_fault_m = row.max_position_error_m
+    if estimator is not None:
+        names = scenario.vehicle.thruster_names
+        faulty = {scenario.vehicle.thruster_index(n): inp["fault_time_s"] + j * spec.stagger
+                  for j, n in enumerate(inp["fault_set"])}
+        dets = estimator.detections
+        true = [d for d in dets if d.thruster in faulty and d.time >= faulty[d.thruster]]
+        row.detections = "; ".join(
+            f"{names[d.thruster]} {d.kind if d.kind != 'unknown' else '/'.join(d.candidates)}"
+            f" at {d.time:.1f} s" for d in dets)
+        row.first_detection_delay_s = (min(d.time - faulty[d.thruster] for d in true)
+                                       if true else None)
+        row.missed_detections = len(set(faulty) - {d.thruster for d in true})
+        row.false_alarms = len(dets) - len(true)
+    else:
+        row.detections = ""
+    row.success = bool(row.final_position_error_m <= spec.success["final_error"]
+                       and row.max_position_error_after_fault_m <= spec.success["max_error"])

@@ -1,0 +1,308 @@
+"""Running a campaign: local processes or a Dask cluster, the resume log, the outputs.
+
+:func:`run_campaign` runs a :class:`~auvctl.campaign.spec.Campaign`'s runs in parallel over
+local processes (:class:`concurrent.futures.ProcessPoolExecutor`) by default, or on a Dask
+distributed cluster given its scheduler address. Each run's randomness (plant-parameter
+draws, sensor noise) comes from its own seed, derived from the master seed and the run's
+index, so the table does not depend on where or in which order the runs execute. Each
+finished row is appended at once to ``runs.jsonl`` in the output folder (keyed by the run
+id); a run that raises is recorded with its error and the campaign goes on; an interrupted
+campaign resumes (``resume=True``) without redoing the runs already in ``runs.jsonl``. At
+the end the table is written as ``campaign.csv`` (and ``campaign.parquet`` when pyarrow is
+installed; it is not a dependency) with a summary per fault set and allocator
+(``summary.csv``/``.md``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..exceptions import OutputExistsError, ParameterError, SimulationError
+from .rows import JSONL, TABLE, read_rows, write_table
+from .run import RunSpec, execute_run, failed_row, first_line
+from .spec import Campaign
+from .summary import summarize
+
+__all__ = ["MANIFEST", "CampaignResult", "run_campaign"]
+
+#: File name of the manifest (campaign name, runs, fingerprint) in the output folder.
+MANIFEST = "campaign.json"
+
+
+@dataclass
+class CampaignResult:
+    """What :func:`run_campaign` did.
+
+    Attributes
+    ----------
+    campaign : Campaign
+        The campaign.
+    rows : list of dict
+        Every finished row (this call's and resumed ones), in index order, each a
+        :meth:`~auvctl.campaign.rows.RunRow.to_dict` (as in ``runs.jsonl``).
+    ran : int
+        Runs executed by this call.
+    resumed : int
+        Rows taken from an earlier, interrupted call.
+    failed : int
+        Rows with ``status == "error"``.
+    wall_time_s : float
+        Wall time of this call [s].
+    files : list of pathlib.Path
+        Files written.
+    complete : bool
+        Whether every run of the campaign has a row.
+    """
+
+    campaign: Campaign
+    rows: list[dict]
+    ran: int = 0
+    resumed: int = 0
+    failed: int = 0
+    wall_time_s: float = 0.0
+    files: list[Path] = field(default_factory=list)
+    complete: bool = False
+
+
+def _connect(scheduler: str, timeout: float):
+    """A client of the scheduler at ``scheduler``, or one clear :class:`ParameterError`."""
+    import socket
+
+    try:
+        from distributed import Client
+        from distributed.comm.addressing import parse_address, parse_host_port
+    except ImportError as exc:  # pragma: no cover - dask is in the test extra
+        raise ParameterError("running on a Dask scheduler needs dask.distributed: pip "
+                             "install 'auvctl[dask]'") from exc
+    hint = ("check the address, or start a scheduler with 'dask scheduler' and workers "
+            "with 'dask worker ADDRESS'")
+    try:
+        scheme, location = parse_address(scheduler)
+        if scheme in ("tcp", "tls"):
+            host, port = parse_host_port(location)
+    except (ValueError, TypeError) as exc:
+        raise ParameterError(f"scheduler {scheduler!r}: not a scheduler address "
+                             f"({first_line(exc)}); expected e.g. tcp://host:8786") from exc
+    try:
+        if scheme in ("tcp", "tls"):
+            # Fail fast and quietly on a closed port before a Client exists.
+            socket.create_connection((host, port), timeout=timeout).close()
+        return Client(scheduler, timeout=timeout, set_as_default=False)
+    except (OSError, TimeoutError) as exc:
+        raise ParameterError(f"scheduler {scheduler!r}: no Dask scheduler answered within "
+                             f"{timeout:g} s ({type(exc).__name__}: {first_line(exc)}); "
+                             f"{hint}") from exc
+
+
+def run_campaign(
+    campaign: Campaign,
+    out: str | Path,
+    *,
+    workers: int | None = None,
+    scheduler: str | Any | None = None,
+    resume: bool = False,
+    overwrite: bool = False,
+    retry_failed: bool = False,
+    progress: bool = False,
+    connect_timeout: float = 10.0,
+    on_row: Callable[[dict], None] | None = None,
+) -> CampaignResult:
+    """Run a campaign, appending each finished row to ``out/runs.jsonl``.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The campaign.
+    out : str or pathlib.Path
+        Output folder (created).
+    workers : int, optional
+        Local worker processes (default: the number of CPUs); 1 runs in this process.
+        Ignored with ``scheduler``.
+    scheduler : str or distributed.Client, optional
+        Address of a Dask scheduler (``"tcp://host:8786"``), or a connected client: the runs
+        go to its workers instead of local processes.
+    resume : bool, default False
+        Continue an interrupted campaign in ``out``: runs already in ``runs.jsonl`` are
+        not redone.
+    overwrite : bool, default False
+        Discard earlier results in ``out`` and start over.
+    retry_failed : bool, default False
+        With ``resume``, redo the runs recorded as failed.
+    progress : bool, default False
+        Show a tqdm progress bar on standard error.
+    connect_timeout : float, default 10
+        How long to wait for the scheduler [s].
+    on_row : callable, optional
+        Called with each new row (a dict, as saved) after it is saved.
+
+    Returns
+    -------
+    CampaignResult
+
+    Raises
+    ------
+    OutputExistsError
+        If ``out`` holds results and neither ``resume`` nor ``overwrite`` is given.
+    ParameterError
+        If ``out`` holds the results of a different campaign (with ``resume``), or the
+        scheduler cannot be reached. Raised before anything in ``out`` is changed.
+    KeyboardInterrupt
+        Passed on after the finished rows are saved and the table is written.
+    """
+    wall0 = time.perf_counter()
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise OutputExistsError(f"{out} exists and is not a folder")
+    jsonl = out / JSONL
+    manifest = out / MANIFEST
+    has_results = jsonl.exists() or manifest.exists()
+    if has_results and not (resume or overwrite):
+        raise OutputExistsError(f"{out} already holds campaign results ({JSONL}); pass "
+                                "resume=True to continue them or overwrite=True to start "
+                                "over")
+    done: dict[str, dict] = {}
+    if resume and not overwrite and has_results:
+        if manifest.exists():
+            old = json.loads(manifest.read_text())
+            if old.get("fingerprint") != campaign.fingerprint():
+                raise ParameterError(
+                    f"{out}: the results there are of a different campaign "
+                    f"({old.get('name')!r}, {old.get('runs')} runs) than "
+                    f"{campaign.name!r} ({len(campaign)} runs); use another output "
+                    "folder, or overwrite=True to discard them")
+        ids = {r.run_id for r in campaign.runs}
+        for row in read_rows(jsonl):
+            if row.get("run_id") not in ids:
+                raise ParameterError(f"{jsonl}: run {row.get('run_id')!r} is not in campaign "
+                                     f"{campaign.name!r}; use another output folder, or "
+                                     "overwrite=True")
+            if retry_failed and row.get("status") == "error":
+                continue
+            done[row["run_id"]] = row
+    todo = [r for r in campaign.runs if r.run_id not in done]
+
+    client = None
+    own_client = False
+    if scheduler is not None and todo:
+        if isinstance(scheduler, str):
+            client = _connect(scheduler, connect_timeout)
+            own_client = True
+        else:
+            client = scheduler
+
+    # Only now, with the input valid and the cluster reachable, touch the folder.
+    out.mkdir(parents=True, exist_ok=True)
+    if overwrite or not resume:
+        for name in (JSONL, MANIFEST, f"{TABLE}.csv", f"{TABLE}.parquet", "summary.csv",
+                     "summary.md"):
+            (out / name).unlink(missing_ok=True)
+    if done or retry_failed:
+        # Rewrite the log with the rows kept (drops failed rows being retried, a torn line).
+        jsonl.write_text("".join(json.dumps(r) + "\n" for r in done.values()))
+    manifest.write_text(json.dumps({"name": campaign.name, "file": campaign.file,
+                                    "runs": len(campaign), "mode": campaign.mode,
+                                    "seed": campaign.seed,
+                                    "fingerprint": campaign.fingerprint()}, indent=2) + "\n")
+
+    result = CampaignResult(campaign=campaign, rows=[], resumed=len(done))
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(campaign), initial=len(done), desc=campaign.name, unit="run",
+                   dynamic_ncols=True)
+    fh = jsonl.open("a")
+
+    def record(row: dict) -> None:
+        fh.write(json.dumps(row) + "\n")
+        fh.flush()
+        os.fsync(fh.fileno())
+        done[row["run_id"]] = row
+        result.ran += 1
+        if bar is not None:
+            bar.update(1)
+            if row["status"] == "error":
+                bar.set_postfix_str(f"{sum(r['status'] == 'error' for r in done.values())} "
+                                    "failed")
+        if on_row is not None:
+            on_row(row)
+
+    try:
+        if todo and client is not None:
+            _run_dask(client, todo, record)
+        elif (workers or os.cpu_count() or 1) <= 1 or len(todo) <= 1:
+            for spec in todo:  # nothing left to run (a finished campaign resumed) or one run
+                record(execute_run(spec).to_dict())
+        else:
+            _run_processes(todo, min(workers or os.cpu_count() or 1, len(todo)), record)
+    finally:
+        fh.close()
+        if bar is not None:
+            bar.close()
+        if own_client and client is not None:
+            client.close()
+        rows = sorted(done.values(), key=lambda r: r["index"])
+        result.rows = rows
+        result.failed = sum(r["status"] == "error" for r in rows)
+        result.complete = len(rows) == len(campaign)
+        result.files = [jsonl, manifest] + write_table(rows, out / TABLE)
+        if rows:
+            summary = summarize(rows)
+            result.files += summary.save(out / "summary")
+        result.wall_time_s = time.perf_counter() - wall0
+    return result
+
+
+def _run_processes(todo: list[RunSpec], workers: int, record: Callable[[dict], None]) -> None:
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    # forkserver: workers start from a clean server process that has imported auvctl once
+    # (fork from a process with threads -- a progress bar, a Dask client -- is unsafe; spawn
+    # would import numpy, scipy and cvxpy in every worker).
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(["auvctl.campaign", "auvctl.simulation", "auvctl.detection"])
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    futures = {pool.submit(execute_run, spec): spec for spec in todo}
+    try:
+        for fut in as_completed(futures):
+            try:
+                row = fut.result().to_dict()
+            except BrokenProcessPool as exc:
+                raise SimulationError(
+                    "a campaign worker process died (out of memory, killed, or unable to "
+                    "re-import this program's main module -- code piped to python on stdin "
+                    "cannot be; use workers=1 there); the runs finished so far are saved -- "
+                    "run again with resume=True to continue") from exc
+            record(row)
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+
+
+def _run_dask(client: Any, todo: list[RunSpec], record: Callable[[dict], None]) -> None:
+    from distributed import as_completed
+
+    futures = {}
+    for spec in todo:
+        fut = client.submit(execute_run, spec, key=f"auvctl-run-{spec.run_id}", pure=False)
+        futures[fut.key] = (fut, spec)
+    try:
+        for fut in as_completed([f for f, _ in futures.values()], loop=client.loop):
+            spec = futures[fut.key][1]
+            try:
+                row = fut.result()
+            except Exception as exc:  # noqa: BLE001 -- e.g. KilledWorker: record, go on
+                row = failed_row(spec, exc)
+            record(row.to_dict())
+    except BaseException:
+        client.cancel([f for f, _ in futures.values()])
+        raise
