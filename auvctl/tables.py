@@ -4,8 +4,9 @@ Every table the library produces (allocation fault cases and comparisons, linear
 poles and margins, study summaries) is a :class:`Table`: column names carry their unit
 (``"residual max [N]"``, ``tau_s``, ``omega_n_rad_s``), rows hold numbers, strings, booleans,
 complex numbers (poles [1/s]) or lists of them, and the same object writes CSV (full
-precision), Markdown, HTML, rst and JSON-ready records, so the CLI, the report and the docs
-show the same numbers. No pandas needed.
+precision), Markdown, HTML, rst, aligned plain text for a terminal (:meth:`Table.to_text`,
+fitted to a width) and JSON-ready records, so the CLI, the report and the docs show the same
+numbers. No pandas needed; :meth:`Table.to_pandas` imports it when called.
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ from __future__ import annotations
 import csv
 import html
 import math
+import re
+import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,7 +26,7 @@ import numpy as np
 from ._json import to_jsonable
 from .exceptions import InputError
 
-__all__ = ["Table", "format_value", "pole_pair"]
+__all__ = ["Table", "format_value", "json_key", "pole_pair"]
 
 
 def pole_pair(p: complex) -> list[float]:
@@ -89,6 +92,58 @@ def format_value(value: Any, digits: int = 4) -> str:
         return ", ".join(format_value(v, digits) for v in value)
     return str(value)
 
+
+
+_UNIT_WORDS = {"-": "", "%": "pct", "°": "deg", "1/s": "per_s"}
+
+
+def json_key(column: str) -> str:
+    """The snake_case JSON key of a column name, its unit last.
+
+    ``"relative volume [-]"`` -> ``relative_volume`` (dimensionless: no unit),
+    ``"max K [N m]"`` -> ``max_K_N_m``, ``"residual max [N, N m]"`` -> ``residual_max_N_N_m``,
+    ``"error [%]"`` -> ``error_pct``; names already in snake case (``tau_s``) are kept.
+    DOF letters keep their case (``max_X_N``) so that they read as in the paper.
+
+    Parameters
+    ----------
+    column : str
+        Column name, with its unit in brackets or as a suffix.
+
+    Returns
+    -------
+    str
+    """
+    name, _, unit = column.partition("[")
+    unit = unit.rstrip("] ").strip()
+    unit = _UNIT_WORDS.get(unit, unit.replace("/", "_per_").replace("^", ""))
+    text = f"{name} {unit}".replace("s.e.", "se").replace("rel.", "relative")
+    words = re.findall(r"[A-Za-z0-9]+", text)
+    return "_".join(w if len(w) == 1 and w.isupper() else
+                    (w if w.isupper() and len(w) <= 3 else w.lower()) for w in words)
+
+
+def _text_cell(value: Any, digits: int) -> str:
+    """A cell for the terminal: :func:`format_value`, with ``-0`` shown as ``0``."""
+    text = format_value(value, digits)
+    return "0" if re.fullmatch(r"-0(\.0*)?", text) else text
+
+
+def _is_numeric(value: Any) -> bool:
+    return (isinstance(value, int | float | complex | np.number)
+            and not isinstance(value, bool | np.bool_))
+
+
+def _fit_widths(natural: list[int], minimum: list[int], room: int) -> list[int]:
+    """Shrink the widest shrinkable columns one character at a time until they fit."""
+    widths = list(natural)
+    while sum(widths) > room:
+        slack = [w - m for w, m in zip(widths, minimum, strict=True)]
+        k = max(range(len(widths)), key=lambda j: (slack[j] > 0, widths[j]))
+        if slack[k] <= 0:
+            break
+        widths[k] -= 1
+    return widths
 
 
 def _csv_cell(value: Any) -> Any:
@@ -204,6 +259,145 @@ class Table:
         return {"title": self.caption, "columns": list(self.columns), "rows": self.records(),
                 "notes": list(self.notes)}
 
+    def json_records(self) -> list[dict[str, Any]]:
+        """The rows as dicts keyed by :func:`json_key` (snake_case, unit last), JSON-ready.
+
+        This is the convention of every ``--json`` output of the command line; the
+        column names as shown are in :meth:`json_columns`.
+
+        Returns
+        -------
+        list of dict
+        """
+        keys = [json_key(c) for c in self.columns]
+        return [{k: to_jsonable(v) for k, v in zip(keys, row, strict=True)}
+                for row in self.rows]
+
+    def json_columns(self) -> dict[str, str]:
+        """``{json key: column name as shown}`` for :meth:`json_records`."""
+        return {json_key(c): c for c in self.columns}
+
+    def to_pandas(self, index: str | None = None):
+        """The table as a :class:`pandas.DataFrame` (pandas is imported when called).
+
+        Cells keep their Python values (complex poles stay complex, lists stay lists);
+        the caption and notes go in ``DataFrame.attrs``.
+
+        Parameters
+        ----------
+        index : str, optional
+            Column to use as the index.
+
+        Returns
+        -------
+        pandas.DataFrame
+
+        Raises
+        ------
+        ImportError
+            If pandas is not installed (``pip install 'auvctl[pandas]'``).
+        """
+        try:
+            import pandas as pd
+        except ImportError as exc:  # pragma: no cover - depends on the environment
+            raise ImportError("Table.to_pandas needs pandas; install it with "
+                              "pip install 'auvctl[pandas]'") from exc
+        df = pd.DataFrame([list(r) for r in self.rows], columns=self.columns)
+        df.attrs.update(caption=self.caption, name=self.name, notes=list(self.notes))
+        return df.set_index(index) if index is not None else df
+
+    def to_text(self, width: int = 100, digits: int = 4, max_cell: int = 28) -> str:
+        """The table as aligned plain text that fits ``width`` characters (for a terminal).
+
+        Numbers are right-aligned, text left-aligned; headers and long text cells wrap on
+        spaces (a text column is narrowed to ``max_cell`` characters at most before any
+        number column), and when the columns still do not fit, the table is split into
+        blocks of columns, each repeating the first column. The caption and notes wrap to
+        ``width``. No line is longer than ``width`` (a single word longer than the width
+        is broken).
+
+        Parameters
+        ----------
+        width : int, default 100
+            Line width [characters], at least 20.
+        digits : int, default 4
+            Significant digits for floats (see :func:`format_value`; ``-0`` shows as ``0``).
+        max_cell : int, default 28
+            Width above which text cells wrap [characters].
+
+        Returns
+        -------
+        str
+        """
+        width = max(int(width), 20)
+        gap = 2
+        cells = [[_text_cell(v, digits) for v in row] for row in self.rows]
+        numeric = [all(_is_numeric(r[j]) or r[j] is None for r in self.rows)
+                   and bool(self.rows) for j in range(len(self.columns))]
+        natural, minimum, desired = [], [], []
+        for j, col in enumerate(self.columns):
+            col_cells = [r[j] for r in cells]
+            longest = max((len(c) for c in col_cells), default=0)
+            head_word = max((len(w) for w in col.split()), default=0)
+            if numeric[j]:
+                minimum.append(max(longest, min(head_word, width - gap)))
+            else:
+                words = max((len(w) for c in col_cells for w in c.split()), default=0)
+                minimum.append(min(max(head_word, words, 1), width - gap))
+            cell_w = max(min(longest, max_cell), minimum[-1])
+            natural.append(max(len(col), cell_w))
+            # The width a column asks for when packing: its cells, the header on <= 2 lines.
+            head = next((w for w in range(head_word, len(col) + 1)
+                         if len(textwrap.wrap(col, w)) <= 2), len(col))
+            desired.append(min(max(cell_w, head), width - gap))
+        # Split into blocks of columns that fit, each led by the first column.
+        blocks: list[list[int]] = []
+        current: list[int] = [0]
+        used = desired[0] if self.columns else 0
+        for j in range(1, len(self.columns)):
+            if used + gap + desired[j] > width and len(current) > 1:
+                blocks.append(current)
+                current, used = [0], desired[0]
+            current.append(j)
+            used += gap + desired[j]
+        if self.columns:
+            blocks.append(current)
+        out: list[str] = []
+        if self.caption:
+            out += textwrap.wrap(self.caption, width) + [""]
+        for b, cols in enumerate(blocks):
+            room = width - gap * (len(cols) - 1)
+            widths = [desired[j] for j in cols]
+            if sum(widths) > room:
+                widths = _fit_widths(widths, [minimum[j] for j in cols], room)
+            else:  # spare room: widen towards the natural widths, smallest need first
+                for k, j in sorted(enumerate(cols), key=lambda kj: natural[kj[1]]
+                                   - widths[kj[0]]):
+                    widths[k] += max(0, min(natural[j] - widths[k], room - sum(widths)))
+            if b:
+                out.append("")
+
+            def wrap(text: str, w: int) -> list[str]:
+                return textwrap.wrap(text, w, break_on_hyphens=False) or [""]
+
+            def emit(texts: list[str], right: list[bool], widths: list[int] = widths) -> None:
+                parts = [wrap(t, w) for t, w in zip(texts, widths, strict=True)]
+                for k in range(max(len(p) for p in parts)):
+                    line = [(p[k] if k < len(p) else "") for p in parts]
+                    out.append((" " * gap).join(
+                        (t.rjust(w) if r else t.ljust(w))
+                        for t, w, r in zip(line, widths, right, strict=True)).rstrip())
+
+            emit([self.columns[j] for j in cols], [numeric[j] for j in cols])
+            out.append((" " * gap).join("-" * w for w in widths))
+            for row in cells:
+                emit([row[j] for j in cols], [numeric[j] for j in cols])
+        if self.notes:
+            out.append("")
+            for n in self.notes:
+                out += textwrap.wrap(n, width, initial_indent="- ", subsequent_indent="  ")
+        return "\n".join(out) + "\n"
+
     def to_markdown(self, digits: int = 4) -> str:
         """The table as GitHub-flavoured Markdown: bold caption, table, notes as a list.
 
@@ -288,10 +482,20 @@ class Table:
         """
         path = Path(path)
         with path.open("w", newline="") as fh:
-            writer = csv.writer(fh)
-            writer.writerow(self.columns)
-            writer.writerows([_csv_cell(v) for v in row] for row in self.rows)
+            self.write_csv(fh)
         return path
+
+    def write_csv(self, stream: Any) -> None:
+        """Write the table as CSV (as :meth:`to_csv`) to an open text stream.
+
+        Parameters
+        ----------
+        stream : file-like
+            Text stream opened with ``newline=""`` (or an :class:`io.StringIO`).
+        """
+        writer = csv.writer(stream)
+        writer.writerow(self.columns)
+        writer.writerows([_csv_cell(v) for v in row] for row in self.rows)
 
     def save(self, stem: str | Path, digits: int = 4) -> list[Path]:
         """Write ``stem.csv`` and ``stem.md`` (:meth:`to_markdown`); return both paths.

@@ -1,9 +1,11 @@
-"""Pieces shared by the CLI commands: output folders, JSON printing, numbers to JSON."""
+"""Pieces shared by the CLI commands: output folders, output formats, JSON printing."""
 
 from __future__ import annotations
 
 import argparse
+import io
 import json
+import shutil
 import sys
 from pathlib import Path
 from typing import Any
@@ -11,7 +13,8 @@ from typing import Any
 from .._json import to_jsonable
 from ..exceptions import OutputExistsError
 
-__all__ = ["add_out_argument", "prepare_out_dir", "print_json", "to_jsonable"]
+__all__ = ["add_format_arguments", "add_out_argument", "output_format", "prepare_out_dir",
+           "print_json", "print_tables", "table_json", "terminal_width", "to_jsonable"]
 
 
 def add_out_argument(parser: argparse.ArgumentParser, default: str) -> None:
@@ -61,3 +64,69 @@ def print_json(obj: Any) -> None:
     """Print ``obj`` as indented JSON on standard output."""
     json.dump(to_jsonable(obj), sys.stdout, indent=2)
     sys.stdout.write("\n")
+
+
+#: Output formats of the commands that print tables.
+FORMATS = ("text", "markdown", "csv", "json")
+
+
+def add_format_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``--format``, its shorthand ``--json`` and ``--width`` to a command's parser."""
+    parser.add_argument(
+        "--format", choices=FORMATS, default=None,
+        help="text: aligned tables that fit the terminal (default); markdown: pipe tables; "
+             "csv: the tables as CSV at full precision; json: snake_case keys with units")
+    parser.add_argument("--json", action="store_true", help="same as --format json")
+    parser.add_argument(
+        "--width", type=int, default=None, metavar="COLS",
+        help="line width of the text format (default: the terminal's, 100 when not a "
+             "terminal)")
+
+
+def output_format(args: argparse.Namespace) -> str:
+    """The format asked for: ``--format``, else ``json`` with ``--json``, else ``text``."""
+    if getattr(args, "json", False):
+        if args.format not in (None, "json"):
+            from ..exceptions import InputError
+
+            raise InputError(f"--json and --format {args.format} ask for two formats; "
+                             "give one")
+        return "json"
+    return args.format or "text"
+
+
+def terminal_width(args: argparse.Namespace | None = None) -> int:
+    """``--width``, else the terminal's width (``COLUMNS`` honoured), else 100."""
+    width = getattr(args, "width", None)
+    if width is not None:
+        if width < 20:
+            from ..exceptions import InputError
+
+            raise InputError(f"--width: expected at least 20 columns, got {width}")
+        return width
+    return shutil.get_terminal_size((100, 24)).columns
+
+
+def table_json(table: Any) -> dict[str, Any]:
+    """A :class:`~auvctl.tables.Table` in the JSON convention of every command.
+
+    ``{"title", "columns": {key: column as shown}, "rows": [{key: value}], "notes"}``
+    with snake_case keys carrying their unit (:func:`~auvctl.tables.json_key`).
+    """
+    return {"title": table.caption, "columns": table.json_columns(),
+            "rows": table.json_records(), "notes": list(table.notes)}
+
+
+def print_tables(tables: list[Any], fmt: str, width: int) -> None:
+    """Print tables in ``fmt`` (``text``, ``markdown`` or ``csv``), separated by a blank line."""
+    for k, table in enumerate(tables):
+        if k:
+            sys.stdout.write("\n")
+        if fmt == "markdown":
+            sys.stdout.write(table.to_markdown())
+        elif fmt == "csv":
+            buf = io.StringIO()
+            table.write_csv(buf)
+            sys.stdout.write(buf.getvalue())
+        else:
+            sys.stdout.write(table.to_text(width))

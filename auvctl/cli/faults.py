@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import print_json
+from ._common import (
+    add_format_arguments,
+    output_format,
+    print_json,
+    print_tables,
+    table_json,
+    terminal_width,
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -25,7 +32,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "(default 1000; 0 skips it)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--csv", metavar="FILE", default=None, help="also write the table as CSV")
-    p.add_argument("--json", action="store_true", help="print the table as JSON")
+    add_format_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -34,15 +41,15 @@ def run(args: argparse.Namespace) -> int:
     from ..exceptions import InputError
     from ..params import load_vehicle
 
+    fmt = output_format(args)
     if args.samples < 0:
         raise InputError(f"--samples: expected a count >= 0, got {args.samples}")
     vehicle = load_vehicle(args.vehicle)
     table = fault_case_table(vehicle, n_samples=args.samples, seed=args.seed)
     if args.csv:
         table.to_csv(args.csv)
-    if args.json:
-        print_json({"vehicle": vehicle.name, "caption": table.caption,
-                    "rows": [dict(zip(table.columns, r, strict=True)) for r in table.rows]})
+    if fmt == "json":
+        print_json({"vehicle": vehicle.name, **table_json(table)})
         return 0
-    print(table.to_markdown(digits=4), end="")  # caption first, in bold
+    print_tables([table], fmt, terminal_width(args))
     return 0
