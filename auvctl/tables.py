@@ -338,7 +338,7 @@ class Table:
         for j, col in enumerate(self.columns):
             col_cells = [r[j] for r in cells]
             longest = max((len(c) for c in col_cells), default=0)
-            head_word = max((len(w) for w in col.split()), default=0)
+            head_word = max((len(w) for w in col.split()), default=1)
             if numeric[j]:
                 minimum.append(max(longest, min(head_word, width - gap)))
             else:
@@ -347,7 +347,7 @@ class Table:
             cell_w = max(min(longest, max_cell), minimum[-1])
             natural.append(max(len(col), cell_w))
             # The width a column asks for when packing: its cells, the header on <= 2 lines.
-            head = next((w for w in range(head_word, len(col) + 1)
+            head = next((w for w in range(head_word, max(len(col), 1) + 1)
                          if len(textwrap.wrap(col, w)) <= 2), len(col))
             desired.append(min(max(cell_w, head), width - gap))
         # Split into blocks of columns that fit, each led by the first column.
