@@ -41,7 +41,7 @@ import control as ct
 import numpy as np
 from numpy.typing import NDArray
 
-from ..allocation import PseudoInverseAllocator
+from ..allocation import Allocator, PseudoInverseAllocator
 from ..controller import ControllerGains, control_law, control_law_detailed
 from ..exceptions import InputError
 from ..health import ThrusterHealth
@@ -79,25 +79,43 @@ __all__ = [
 _CONTROLLED = (0, 1, 2, 4, 5)
 
 
-def allocation_matrix(vehicle: Vehicle, health: ThrusterHealth) -> NDArray[np.float64]:
-    """The pseudo-inverse allocation as a matrix ``P`` (m, 6): ``T = P tau``.
+def allocation_matrix(vehicle: Vehicle, health: ThrusterHealth,
+                      allocator: Allocator | None = None,
+                      tau0: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+    """The allocation as a matrix ``P`` (m, 6): ``dT = P d tau``.
 
-    Read off :meth:`auvctl.allocation.PseudoInverseAllocator.unsaturated` (unweighted,
-    Eq. 18, failed thrusters' rows zero) by applying it to the six unit demands, so it is
-    the allocator the simulator uses, before any clipping.
+    Without ``allocator``: read off
+    :meth:`auvctl.allocation.PseudoInverseAllocator.unsaturated` (unweighted, Eq. 18, failed
+    thrusters' rows zero) by applying it to the six unit demands, so it is the allocator the
+    simulator uses, before any clipping. With ``allocator`` (any method, e.g. a scenario's
+    QP): its Jacobian at ``tau0`` by central differences of 1 N (N m) on
+    :meth:`~auvctl.allocation.Allocator.allocate`. Every method is piecewise linear in the
+    demand (linear while the same bounds are active), so the differences are exact up to
+    the solver's tolerance when no bound changes within 1 N of ``tau0``.
 
     Parameters
     ----------
     vehicle : Vehicle
     health : ThrusterHealth
+    allocator : Allocator, optional
+        The allocator to linearise; the unweighted pseudo-inverse if omitted.
+    tau0 : (6,) ndarray, optional
+        Operating demand [N, N m] (default zero).
 
     Returns
     -------
     (m, 6) ndarray
         [N per N or N m].
     """
-    alloc = PseudoInverseAllocator(vehicle)
-    return np.column_stack([alloc.unsaturated(e, health) for e in np.eye(6)])
+    if allocator is None:
+        alloc = PseudoInverseAllocator(vehicle)
+        return np.column_stack([alloc.unsaturated(e, health) for e in np.eye(6)])
+    tau0 = np.zeros(6) if tau0 is None else np.asarray(tau0, dtype=float)
+    if hasattr(allocator, "reset"):  # an allocator with memory starts from a clean state
+        allocator.reset()
+    cols = [(allocator.allocate(tau0 + e, health).thrust
+             - allocator.allocate(tau0 - e, health).thrust) / 2.0 for e in np.eye(6)]
+    return np.column_stack(cols)
 
 
 def _jacobian(f, x0: NDArray[np.float64], h: float = 1e-6) -> NDArray[np.float64]:
@@ -206,7 +224,8 @@ class LoopModel:
             (A, B), dt = self._discrete(period), period
         return ct.ss(A + B @ self.K_state, B @ self.K_ref, C, np.zeros((12, 6)), dt,
                      inputs=[f"{s}_ref" for s in STATE_NAMES[:6]],
-                     outputs=list(STATE_NAMES), name="closed_loop")
+                     outputs=list(STATE_NAMES), states=list(self.state_names) or None,
+                     name="closed_loop")
 
     def poles(self, period: float | None = None) -> NDArray[np.complex128]:
         """Closed-loop poles [1/s]; with ``period``, the discrete poles mapped back by
@@ -245,7 +264,7 @@ class LoopModel:
         K = self.K_state
         return ct.ss(A + B @ E @ K, B[:, [channel]], -K[[channel], :], [[0.0]], dt,
                      inputs=[f"{DOF_NAMES[channel]}_d"], outputs=[f"{DOF_NAMES[channel]}_c"],
-                     name=f"L_{DOF_NAMES[channel]}")
+                     states=list(self.state_names) or None, name=f"L_{DOF_NAMES[channel]}")
 
     def margins(self, channel: int, period: float | None = None) -> dict[str, float]:
         """Gain and phase margin of :meth:`loop_transfer`.
@@ -421,6 +440,7 @@ def linearize_loop(
     failed: Iterable[str | int] = (),
     lag_scale: float = 1.0,
     model: VehicleModel | None = None,
+    allocator: Allocator | None = None,
 ) -> LoopModel:
     """Linearise the closed loop about an operating point for a set of failed thrusters.
 
@@ -438,6 +458,9 @@ def linearize_loop(
         Multiplier on the thruster time constants; 0 removes the thruster dynamics (the
         thrust follows its demand at once).
     model : VehicleModel, optional
+    allocator : Allocator, optional
+        The allocator, linearised about the operating force (:func:`allocation_matrix`);
+        default the unweighted pseudo-inverse (Eq. 18).
 
     Returns
     -------
@@ -460,10 +483,10 @@ def linearize_loop(
         raise InputError(f"lag_scale: expected a non-negative number, got {lag_scale!r}")
     names = vehicle.thruster_names
     failed_names = tuple(names[i] for i in np.flatnonzero(health.failed))
-    P = allocation_matrix(vehicle, health)
+    P = allocation_matrix(vehicle, health, allocator, op.tau)
     working = np.flatnonzero(health.working)
     B_w = model.B[:, working]
-    T0 = P @ op.tau
+    T0 = P @ op.tau if allocator is None else allocator.allocate(op.tau, health).thrust
     miss = model.B @ T0 - op.tau
     if np.abs(miss).max() > 1e-6 * max(1.0, np.abs(op.tau).max()):
         raise InputError(
