@@ -314,7 +314,7 @@ class Table:
         number column), and when the columns still do not fit, the table is split into
         blocks of columns, each repeating the first column. The caption and notes wrap to
         ``width``. No line is longer than ``width`` (a single word longer than the width
-        is broken).
+        is broken). A column whose cells are all empty text is left out.
 
         Parameters
         ----------
@@ -331,6 +331,13 @@ class Table:
         """
         width = max(int(width), 20)
         gap = 2
+        # A text column with no entry in any row (an unused "note") is not shown.
+        keep = [j for j in range(len(self.columns))
+                if not self.rows or any(_text_cell(r[j], digits) != "" for r in self.rows)]
+        if len(keep) < len(self.columns):
+            return Table([self.columns[j] for j in keep],
+                         [[r[j] for j in keep] for r in self.rows], self.caption,
+                         name=self.name, notes=self.notes).to_text(width, digits, max_cell)
         cells = [[_text_cell(v, digits) for v in row] for row in self.rows]
         numeric = [all(_is_numeric(r[j]) or r[j] is None for r in self.rows)
                    and bool(self.rows) for j in range(len(self.columns))]

@@ -1,8 +1,12 @@
 """``auvctl linearize``: linear models of the thruster, the vehicle and the closed loop.
 
-Each target writes its tables (CSV and Markdown) and figures (PNG and SVG) into ``--out`` and
-prints a summary; ``--json`` prints the tables as JSON instead (times in s, poles as
-``[real, imaginary]`` pairs in 1/s, infinities as ``null``).
+Each target writes its tables (CSV and Markdown), figures (PNG and SVG) and linear models
+(``<target>_models.npz`` and ``.mat``: A, B, C, D with state, input and output names, see
+:mod:`auvctl.linear.export`) into ``--out`` and prints the tables as aligned text (or
+Markdown or CSV with ``--format``); ``--json`` prints them as JSON instead (snake_case keys
+with units, poles as ``[real, imaginary]`` pairs in 1/s, infinities as ``null``) with the
+models' matrices. ``loop --scenario NAME`` takes the vehicle, gains, control rate and
+allocator of a scenario and adds the stability and margins of each of its health stages.
 """
 
 from __future__ import annotations
@@ -11,7 +15,16 @@ import argparse
 import math
 
 from ..exceptions import InputError
-from ._common import add_out_argument, prepare_out_dir, print_json
+from ._common import (
+    add_format_arguments,
+    add_out_argument,
+    output_format,
+    prepare_out_dir,
+    print_json,
+    print_tables,
+    table_json,
+    terminal_width,
+)
 
 _DEFAULT_VOLTAGES = "-24,-18,-12,-6,-3,0,3,6,12,18,24"
 _OP_KEYS = {"u": 6, "v": 7, "w": 8, "phi": 3, "theta": 4, "psi": 5,
@@ -47,17 +60,25 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "(e.g. --failed T1 T4, or T1,T4)")
     p.add_argument("--control-rate", type=float, default=None, metavar="HZ",
                    help="loop: controller sampling rate [Hz] for the ZOH analysis "
-                        "(default: the simulator's)")
+                        "(default: the scenario's, else the simulator's)")
+    p.add_argument("--scenario", default=None, metavar="NAME",
+                   help="loop: take the vehicle, controller gains, control rate and "
+                        "allocator of this scenario (built-in name or TOML file) and report "
+                        "the sampled loop's stability and margins for each of its health "
+                        "stages")
+    p.add_argument("--set", dest="overrides", metavar="KEY=VALUE", action="append",
+                   default=[],
+                   help="with --scenario: override a scenario value as in 'auvctl simulate', "
+                        "e.g. --set vehicle=bluerov2-heavy --set controller.k_v=50")
     p.add_argument("--lag-scale", type=float, default=1.0, metavar="X",
                    help="loop: multiplier on the thruster time constants (0: none; "
                         "default 1)")
     p.add_argument("--thruster", default="T1",
                    help="thruster: which thruster's parameters (default T1)")
-    p.add_argument("--vehicle", default="paper-auv",
-                   help="vehicle name or TOML file (default paper-auv)")
+    p.add_argument("--vehicle", default=None,
+                   help="vehicle name or TOML file (default: the scenario's, else paper-auv)")
     add_out_argument(p, "out/linearize")
-    p.add_argument("--json", action="store_true",
-                   help="print the tables as JSON (times in s, poles as [real, imag])")
+    add_format_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -153,30 +174,52 @@ def run(args: argparse.Namespace) -> int:
     """
     from ..params import load_vehicle
 
-    vehicle = load_vehicle(args.vehicle)
-    if args.target == "thruster":
-        tables, figures, summary = _thruster(vehicle, args)
-    elif args.target == "vehicle":
-        tables, figures, summary = _vehicle(vehicle, args)
+    fmt = output_format(args)
+    width = terminal_width(args)
+    scenario = None
+    if args.overrides and args.scenario is None:
+        raise InputError("--set overrides a scenario value; it needs --scenario")
+    if args.scenario is not None:
+        if args.target != "loop":
+            raise InputError(f"--scenario applies to the loop target, not the {args.target}")
+        if args.vehicle is not None:
+            raise InputError("--vehicle and --scenario both name the vehicle; give one (the "
+                             "scenario's vehicle is used with --scenario)")
+        from ..scenario import load_scenario
+
+        scenario = load_scenario(args.scenario, list(args.overrides))
+        vehicle = scenario.vehicle
     else:
-        tables, figures, summary = _loop(vehicle, args)
+        vehicle = load_vehicle(args.vehicle or "paper-auv")
+    if args.target == "thruster":
+        tables, figures, summary, models = _thruster(vehicle, args)
+    elif args.target == "vehicle":
+        tables, figures, summary, models = _vehicle(vehicle, args)
+    else:
+        tables, figures, summary, models = _loop(vehicle, args, scenario)
+    from ..linear.export import model_json, save_models
     from ..plotting._style import save_figure
 
+    stem = f"{args.target}_models"
     files = [f"{t.name}.{ext}" for t in tables for ext in ("csv", "md")]
     files += [f"{stem}.{ext}" for stem in figures for ext in ("png", "svg")]
+    files += [f"{stem}.npz", f"{stem}.mat"]
     out = prepare_out_dir(args.out, files, args.overwrite)
     written = []
     for t in tables:
         written += [str(p) for p in t.write(out)]
-    for stem, fig in figures.items():
-        written += [str(p) for p in save_figure(fig, out / stem)]
-    if args.json:
+    for name, fig in figures.items():
+        written += [str(p) for p in save_figure(fig, out / name)]
+    written += [str(p) for p in save_models(models, out / stem)]
+    if fmt == "json":
         print_json({"target": args.target, "vehicle": vehicle.name, **summary,
-                    "tables": {t.name: t.to_json() for t in tables}, "files": written})
+                    "tables": {t.name: table_json(t) for t in tables},
+                    "models": {name: model_json(sys) for name, sys in models.items()},
+                    "files": written})
     else:
-        for t in tables:
-            print(t.to_markdown())
-        print("wrote " + ", ".join(written))
+        print_tables(tables, fmt, width)
+        if fmt != "csv":
+            print("\nwrote " + ", ".join(written))
     return 0
 
 
@@ -222,8 +265,11 @@ def _thruster(vehicle, args):
             {f"V → n, V0 = {V:g} V": linearize_thruster(p, V).sys[0, 0] for V in voltages},
             np.logspace(0, 3, 300), units="rps/V", title="Linearised thruster, V → n"),
     }
+    models = {f"thruster_{k + 1}": linearize_thruster(p, V).sys
+              for k, V in enumerate(voltages)}
     return [table, errs], figures, {"thruster": vehicle.thruster_names[
-        vehicle.thruster_index(args.thruster)]}
+        vehicle.thruster_index(args.thruster)], "operating_voltages_V": voltages,
+        "models_note": "thruster_k is the model about the k-th operating voltage"}, models
 
 
 def _op_json(op) -> dict:
@@ -278,10 +324,10 @@ def _vehicle(vehicle, args):
                                        title=f"Open-loop poles about {op.name}").figure,
     }
     return tables, figures, {"operating_point": _op_json(op),
-                             "jacobian_mismatch": lin.jacobian_mismatch()}
+                             "jacobian_mismatch": lin.jacobian_mismatch()}, {"vehicle": lin.sys}
 
 
-def _loop(vehicle, args):
+def _loop(vehicle, args, scenario=None):
     import dataclasses
 
     import numpy as np
@@ -302,21 +348,25 @@ def _loop(vehicle, args):
     from ..simulation import DEFAULT_CONTROL_RATE
     from ..vehicle import DOF_NAMES, VehicleModel
 
-    rate = DEFAULT_CONTROL_RATE if args.control_rate is None else args.control_rate
+    rate = (args.control_rate if args.control_rate is not None else
+            scenario.options.control_rate if scenario is not None else DEFAULT_CONTROL_RATE)
+    gains = scenario.gains if scenario is not None else None
+    allocator = scenario.make_allocator() if scenario is not None else None
     if not math.isfinite(rate) or rate <= 0:
         raise InputError(f"--control-rate: expected a positive rate [Hz], got {rate!r}")
     h = 1.0 / rate
     failed = _failed_list(args.failed)
     model = VehicleModel(vehicle)
     op = _vehicle_op(vehicle, args.operating_point)
-    loop = linearize_loop(vehicle, op, None, failed, lag_scale=args.lag_scale, model=model)
+    loop = linearize_loop(vehicle, op, gains, failed, lag_scale=args.lag_scale, model=model,
+                          allocator=allocator)
     tables = [
         loop_poles_table(loop, None, "loop_poles"),
         loop_poles_table(loop, h, "loop_poles_zoh"),
         loop_margins_table(loop, None, "loop_margins"),
         loop_margins_table(loop, h, "loop_margins_zoh"),
         margin_sweep_table(vehicle, [None, h / 4, h / 2, h, 2 * h], [0.0, args.lag_scale],
-                           op, None, failed),
+                           op, gains, failed),
         controllability_table([controllability(vehicle, failed, op, model)]),
     ]
     tables[-1] = dataclasses.replace(tables[-1], caption=f"Controllability about {op.name}")
@@ -330,5 +380,15 @@ def _loop(vehicle, args):
             np.logspace(-3, 2, 400), title=f"Loop transfers at the plant input ({loop.label})"),
         "loop_margin_sweep": margin_sweep_plot(tables[4], title=f"Margins ({loop.label})"),
     }
-    return tables, figures, {"operating_point": _op_json(op), "failed": list(loop.failed),
-                             "control_period_s": h, "lag_scale": loop.lag_scale}
+    if scenario is not None:
+        from ..linear.tuning import check_scenario_loop, loop_check_table
+
+        checks = check_scenario_loop(scenario, tuple(failed) if failed else None,
+                                     lag_scale=args.lag_scale)
+        tables.insert(0, loop_check_table(checks, scenario))
+    summary = {"operating_point": _op_json(op), "failed": list(loop.failed),
+               "control_period_s": h, "lag_scale": loop.lag_scale,
+               "scenario": scenario.name if scenario is not None else None}
+    models = {"plant": loop.plant(), "closed_loop": loop.closed_loop(),
+              "closed_loop_zoh": loop.closed_loop(h)}
+    return tables, figures, summary, models

@@ -37,6 +37,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-progress", action="store_true",
                    help="no progress bar (it is off anyway when stderr is not a terminal or "
                         "with --json)")
+    p.add_argument("--no-loop-check", action="store_true",
+                   help="skip the check of the linearised sampled loop before the run (a "
+                        "one-line warning when it is unstable or its margins are small)")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
     p.set_defaults(func=run)
 
@@ -55,6 +58,13 @@ def run(args: argparse.Namespace) -> int:
         files += [f"{name}.{ext}" for name in _FIGURES for ext in ("png", "svg")]
     out = prepare_out_dir(out_arg, files, args.overwrite)
 
+    warning = None if args.no_loop_check else _loop_warning(scenario)
+    if warning:
+        import shlex
+
+        cmd = ["auvctl", "linearize", "loop", "--scenario", args.scenario,
+               *(x for o in overrides for x in ("--set", o))]
+        print(f"auvctl simulate: warning: {warning}; see '{shlex.join(cmd)}'", file=sys.stderr)
     show_bar = not (args.json or args.no_progress) and sys.stderr.isatty()
     from tqdm import tqdm
 
@@ -76,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json({"scenario": scenario.name, "allocator": scenario.allocator,
                     "faults": [f.description for f in result.faults],
-                    **metrics, "files": written})
+                    **metrics, "loop_warning": warning, "files": written})
         return 0
     me, rms = metrics["max_abs_error_m"], metrics["rms_error_m"]
     print(f"{scenario.name}: {scenario.duration:g} s with {scenario.allocator} allocation; "
@@ -93,3 +103,18 @@ def run(args: argparse.Namespace) -> int:
           f"{metrics['real_time_factor']:.0f})")
     print("wrote " + ", ".join(written))
     return 0
+
+
+def _loop_warning(scenario) -> str | None:
+    """One line when the scenario's sampled loop about hover is unstable or fragile.
+
+    None when it is fine, and when it cannot be linearised about hover (e.g. a vehicle
+    whose working thrusters cannot hold hover): the run itself shows what happens then.
+    """
+    from ..exceptions import AuvctlError
+    from ..linear.tuning import check_scenario_loop, loop_warning
+
+    try:
+        return loop_warning(check_scenario_loop(scenario), scenario)
+    except AuvctlError:
+        return None
