@@ -476,6 +476,34 @@ class SimulationResult:
         cols["allocation_status"] = self.allocation_status
         return cols
 
+    def to_pandas(self):
+        """Every scalar series as a :class:`pandas.DataFrame` indexed by time ``t_s`` [s].
+
+        The columns are those of :meth:`columns` (the CSV's: ``x_m``, ``u_m_s``,
+        ``thrust_T1_N``, ``X_demand_N`` ..., each with its unit), the values the result's
+        own arrays (no rounding); pandas is imported when called (python-control's
+        convention). The run facts (vehicle, allocator, faults) are in ``DataFrame.attrs``.
+
+        Returns
+        -------
+        pandas.DataFrame
+
+        Raises
+        ------
+        ImportError
+            If pandas is not installed (``pip install 'auvctl[pandas]'``).
+        """
+        try:
+            import pandas as pd
+        except ImportError as exc:  # pragma: no cover - depends on the environment
+            raise ImportError("SimulationResult.to_pandas needs pandas; install it with "
+                              "pip install 'auvctl[pandas]'") from exc
+        cols = self.columns()
+        t = cols.pop("t_s")
+        df = pd.DataFrame(cols, index=pd.Index(t, name="t_s"))
+        df.attrs.update(self.run_info())
+        return df
+
     def to_csv(self, path: str | Path) -> Path:
         """Write every scalar series as CSV, one row per control instant; return the path."""
         path = Path(path)

@@ -385,7 +385,9 @@ class AllocationSetup:
             out = self._left_null_T @ tau
             if float(out @ out) > (RANGE_TOL * scale) ** 2:
                 u = self.left_null @ out
-                dofs = [f"{DOF_NAMES[j]} ({u[j]:+.4g})" for j in range(6)
+                # Shown with the sign of the residual B T - tau (what is missing: -u), the
+                # convention of AllocationResult.residual.
+                dofs = [f"{DOF_NAMES[j]} ({-u[j]:+.4g})" for j in range(6)
                         if abs(u[j]) > RANGE_TOL * scale]
                 why = []
                 if self.lost_dofs:
@@ -393,8 +395,9 @@ class AllocationSetup:
                 if self.coupled_dofs:
                     why.append("coupled: " + ", ".join(self.coupled_dofs))
                 return "dof_lost", (
-                    "the demand has a component the working thrusters cannot produce: "
-                    + ", ".join(dofs) + f" [N, N m] ({self.describe_failed()}; "
+                    "the demand has a component the working thrusters cannot produce, "
+                    "outside their range, as residual (achieved - demand): " + ", ".join(dofs)
+                    + f" [N, N m] ({self.describe_failed()}; "
                     + "; ".join(why) + "); the rest is allocated"
                 )
         worst = float(abs(residual).max())
