@@ -24,6 +24,11 @@ so the same function serves the closed-loop simulation (:mod:`auvctl.simulation`
 linear analysis (its Jacobian at an operating point, where no limit is active, is
 :func:`linear_gains`).
 
+The closed loop accepts any controller that follows the :class:`Controller` protocol (pose,
+velocity and reference in, body-frame force demand out, with a reset before each run);
+:class:`PaperController` is the paper's law in that form and the default of
+:func:`auvctl.simulation.simulate`.
+
 References
 ----------
 Rauber et al., Eqs. 19-20; Choi & Kondo, OCEANS 2010; Fossen 2021, section 2.2 (J1).
@@ -32,7 +37,8 @@ Rauber et al., Eqs. 19-20; Choi & Kondo, OCEANS 2010; Fossen 2021, section 2.2 (
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -40,7 +46,12 @@ from numpy.typing import ArrayLike, NDArray
 from .exceptions import ParameterError
 from .kinematics import wrap_angle
 
+if TYPE_CHECKING:
+    from .params import Vehicle
+
 __all__ = [
+    "Controller",
+    "PaperController",
     "ControllerGains",
     "ControllerOutput",
     "control_law",
@@ -257,3 +268,65 @@ def linear_gains(
     K_nu[:3, :3] = gains.k_v * np.eye(3)
     K_nu[4, 4] = K_nu[5, 5] = gains.k_w
     return K_eta, K_nu
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """What the closed loop asks of a controller.
+
+    :func:`auvctl.simulation.simulate` calls :meth:`reset` once before a run and
+    :meth:`force` once per control instant; the demand is held (zero-order hold) until the
+    next instant, through the allocator and the thrusters.
+    """
+
+    def reset(self, vehicle: Vehicle, t0: float) -> None:
+        """Prepare for a run of ``vehicle`` starting at ``t0`` [s] (clear integrators etc.)."""
+
+    def force(self, t: float, eta: NDArray[np.float64], nu: NDArray[np.float64],
+              eta_ref: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Force demand at control instant ``t`` [s].
+
+        Parameters
+        ----------
+        t : float
+            Control instant [s].
+        eta : (6,) ndarray
+            Measured pose ``[x, y, z, phi, theta, psi]`` in NED [m, rad].
+        nu : (6,) ndarray
+            Measured body velocity ``[u, v, w, p, q, r]`` [m/s, rad/s].
+        eta_ref : (6,) ndarray
+            Pose reference from guidance, NED [m, rad].
+
+        Returns
+        -------
+        (6,) ndarray
+            ``tau_d = [X, Y, Z, K, M, N]`` in the body frame [N, N m].
+        """
+
+
+@dataclass(frozen=True)
+class PaperController:
+    """The paper's law (Eqs. 19-20, :func:`control_law`) as a :class:`Controller`.
+
+    Parameters
+    ----------
+    gains : ControllerGains, optional
+        Gains and limits; the paper's by default.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from auvctl.controller import PaperController
+    >>> PaperController().force(0.0, np.zeros(6), np.zeros(6), [0.1, 0, 0, 0, 0, 0])[0]
+    50.0
+    """
+
+    gains: ControllerGains = field(default_factory=ControllerGains)
+
+    def reset(self, vehicle: Vehicle, t0: float) -> None:
+        """Nothing to reset: the law is static (no integrator, no memory)."""
+
+    def force(self, t: float, eta: NDArray[np.float64], nu: NDArray[np.float64],
+              eta_ref: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:func:`control_law` with :attr:`gains`."""
+        return control_law(eta, nu, eta_ref, self.gains)

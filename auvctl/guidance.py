@@ -15,18 +15,63 @@ The reference velocity is discontinuous at each waypoint; the controller of
 provided for plots and for other controllers.
 
 Frames: NED, ``z`` positive down (so ``z = 5`` is 5 m deep).
+
+The closed loop (:func:`auvctl.simulation.simulate`) asks guidance for nothing but the
+:class:`Guidance` protocol: a pose reference at each control instant, given the measured state
+and the allocator's belief about the thrusters. :class:`WaypointPath` follows it (its reference
+depends on time only, so the loop evaluates it for the whole run at once); a guidance law that
+reacts to the state or to a thruster fault (a heading commanded so that the remaining
+thrusters can push along the path, say) is any other object with the same two methods.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import InputError, ParameterError
 
-__all__ = ["WaypointPath", "PAPER_WAYPOINTS"]
+if TYPE_CHECKING:
+    from .health import ThrusterHealth
+    from .params import Vehicle
+
+__all__ = ["Guidance", "WaypointPath", "PAPER_WAYPOINTS"]
+
+
+@runtime_checkable
+class Guidance(Protocol):
+    """What the closed loop asks of a guidance law.
+
+    :func:`auvctl.simulation.simulate` calls :meth:`reset` once before a run and
+    :meth:`reference` once per control instant.
+    """
+
+    def reset(self, vehicle: Vehicle, t0: float) -> None:
+        """Prepare for a run of ``vehicle`` starting at ``t0`` [s] (clear any memory)."""
+
+    def reference(self, t: float, eta: NDArray[np.float64], nu: NDArray[np.float64],
+                  health: ThrusterHealth) -> NDArray[np.float64]:
+        """Pose reference at time ``t`` [s].
+
+        Parameters
+        ----------
+        t : float
+            Control instant [s].
+        eta : (6,) ndarray
+            Measured pose ``[x, y, z, phi, theta, psi]`` in NED [m, rad].
+        nu : (6,) ndarray
+            Measured body velocity ``[u, v, w, p, q, r]`` [m/s, rad/s].
+        health : ThrusterHealth
+            The allocator's current belief about the thrusters.
+
+        Returns
+        -------
+        (6,) ndarray
+            ``eta_ref = [x_r, y_r, z_r, phi_r, theta_r, psi_r]`` in NED [m, rad].
+        """
 
 #: The paper's path (paper Fig. 7; docs/model.rst, 'Scenarios') in NED [m]: submerge 5 m, -5 m in x,
 #: back to x = 0 while moving 3 m in y, 2 m more in y, -5 m in x, surface.
@@ -199,6 +244,14 @@ class WaypointPath:
             on = (tt >= self._depart[i]) & (tt < self._arrive[i + 1])
             out[on] = (wp[i + 1] - wp[i]) / self._lengths[i] * self.speed
         return out[0] if scalar else out
+
+    def reset(self, vehicle: Vehicle, t0: float) -> None:
+        """Nothing to prepare: the reference depends on time only (:class:`Guidance`)."""
+
+    def reference(self, t: float, eta: NDArray[np.float64], nu: NDArray[np.float64],
+                  health: ThrusterHealth) -> NDArray[np.float64]:
+        """:meth:`eta_ref` at ``t`` [s]; the state and health are not used (:class:`Guidance`)."""
+        return self.eta_ref(t)
 
     def eta_ref(self, t: ArrayLike) -> NDArray[np.float64]:
         """Pose reference ``[x_r, y_r, z_r, 0, 0, psi_r]`` [m, rad]; (6,) or (N, 6)."""

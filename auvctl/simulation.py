@@ -61,7 +61,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .allocation import Allocator
-from .controller import ControllerGains, control_law
+from .controller import Controller, ControllerGains, PaperController
 from .exceptions import InputError, ParameterError, SimulationError
 from .faults import (
     FaultSchedule,
@@ -70,7 +70,8 @@ from .faults import (
     ThrusterCondition,
     ThrusterMeasurement,
 )
-from .guidance import WaypointPath
+from .guidance import Guidance, WaypointPath
+from .health import ThrusterHealth
 from .params import Vehicle
 from .results import FaultRecord, SimulationResult
 from .thruster import (
@@ -336,6 +337,17 @@ def _state_text(y: list[float] | NDArray, n: NDArray) -> str:
             f"n = {np.array2string(np.asarray(n), precision=3)} [rps]")
 
 
+def _six(value: ArrayLike, who: str, t: float) -> NDArray[np.float64]:
+    """A controller's or guidance's output as 6 finite floats, or a clear error."""
+    try:
+        out = np.asarray(value, dtype=float).reshape(6)
+    except (TypeError, ValueError):
+        raise InputError(f"{who} at t = {t:.4f} s: expected 6 numbers, got {value!r}") from None
+    if not np.all(np.isfinite(out)):
+        raise InputError(f"{who} at t = {t:.4f} s: expected finite values, got {out.tolist()}")
+    return out
+
+
 def _check_state(y: list[float], n: NDArray, t: float, options: SimulationOptions) -> None:
     problem = None
     if not all(map(math.isfinite, y)) or not np.all(np.isfinite(n)):
@@ -354,11 +366,12 @@ def _check_state(y: list[float], n: NDArray, t: float, options: SimulationOption
 
 def simulate(
     vehicle: Vehicle,
-    path: WaypointPath,
+    path: Guidance,
     allocator: Allocator,
     *,
     duration: float,
     gains: ControllerGains | None = None,
+    controller: Controller | None = None,
     faults: FaultSchedule | None = None,
     ocean_current: ArrayLike = (0.0, 0.0, 0.0),
     options: SimulationOptions | None = None,
@@ -376,14 +389,21 @@ def simulate(
     ----------
     vehicle : Vehicle
         The plant (rigid body, hydrodynamics, thrusters).
-    path : WaypointPath
-        Guidance: the pose reference.
+    path : Guidance
+        Guidance: the pose reference. A :class:`~auvctl.guidance.WaypointPath` (the paper's
+        time-parameterised reference, evaluated for the whole run at once) or any object
+        with the :class:`~auvctl.guidance.Guidance` methods, asked once per control instant.
     allocator : Allocator
-        Any allocator of :mod:`auvctl.allocation`, built for ``vehicle``.
+        Any allocator of :mod:`auvctl.allocation`, built for ``vehicle``; its
+        :meth:`~auvctl.allocation.Allocator.reset` is called before the run.
     duration : float
         Length of the run [s], > 0.
     gains : ControllerGains, optional
-        Controller gains and limits; the paper's by default.
+        Gains and limits of the paper's controller (:class:`~auvctl.controller.PaperController`);
+        the paper's by default. Not together with ``controller``.
+    controller : Controller, optional
+        Any object with the :class:`~auvctl.controller.Controller` methods; default
+        ``PaperController(gains)``.
     faults : FaultSchedule, optional
         Thruster faults; none by default.
     ocean_current : (3,) array_like, default (0, 0, 0)
@@ -396,7 +416,8 @@ def simulate(
         detection unless a fault has a ``detection_delay``).
     eta0, nu0 : (6,) array_like, optional
         Initial pose [m, rad] and body velocity [m/s, rad/s]; default the reference at
-        ``t0``, at rest.
+        ``t0`` (for a guidance other than a ``WaypointPath``: its reference for a vehicle at
+        the origin, at rest, healthy), at rest.
     n0 : (m,) array_like, optional
         Initial propeller speeds [rps]; default 0.
     t0 : float, default 0
@@ -416,11 +437,18 @@ def simulate(
     ParameterError
         For a fault on a thruster the vehicle lacks, a fault outside the run, a non-positive
         duration, or initial values of the wrong shape.
+    InputError
+        For ``gains`` and ``controller`` given together, or a controller or guidance that
+        returns something other than 6 finite numbers.
     SimulationError
         If the run diverges; the message names the time and the state.
     """
     wall0 = time.perf_counter()
-    gains = gains or ControllerGains()
+    if controller is None:
+        controller = PaperController(gains or ControllerGains())
+    elif gains is not None:
+        raise InputError("simulate: give gains (for the paper's controller) or a controller, "
+                         "not both")
     faults = faults or FaultSchedule()
     options = options or SimulationOptions()
     m = vehicle.n_thrusters
@@ -446,7 +474,17 @@ def simulate(
     K = max(1, math.ceil(duration / h - 1e-9))
     t_grid = t0 + h * np.arange(K + 1)
     t_grid[-1] = t_end
-    eta_ref_all = path.eta_ref(t_grid)
+    # The paper's time-only reference is evaluated for the whole run at once; any other
+    # guidance is asked at each control instant, with the state and the health estimate.
+    time_only = (isinstance(path, WaypointPath)
+                 and type(path).reference is WaypointPath.reference)
+    if time_only:
+        eta_ref_all = path.eta_ref(t_grid)
+    else:
+        eta_ref_all = np.empty((K + 1, 6))
+        path.reset(vehicle, t0)
+        eta_ref_all[0] = _six(path.reference(t0, np.zeros(6), np.zeros(6),
+                                             ThrusterHealth.healthy(vehicle)), "guidance", t0)
 
     def initial(value: ArrayLike | None, default: NDArray, size: int, what: str) -> NDArray:
         if value is None:
@@ -495,6 +533,10 @@ def simulate(
     V_prev = np.zeros(m)
     T_cmd_prev = np.zeros(m)
     health = estimator.reset(vehicle, t0)
+    allocator.reset()
+    controller.reset(vehicle, t0)
+    if not time_only:
+        path.reset(vehicle, t0)  # again: the default initial pose asked it once already
     energy = 0.0
     report_every = max(1, K // 200)
     last_reported = t0
@@ -509,7 +551,9 @@ def simulate(
         # 2-4. guidance, control, allocation, saturation
         eta = np.array(y[:6])
         nu = np.array(y[6:])
-        tau_d = control_law(eta, nu, eta_ref_all[k], gains)
+        if not time_only:
+            eta_ref_all[k] = _six(path.reference(t, eta, nu, health), "guidance", t)
+        tau_d = _six(controller.force(t, eta, nu, eta_ref_all[k]), "controller", t)
         alloc = allocator.allocate(tau_d, health)
         V = np.clip(alloc.voltage, -V_max, V_max)
         T_now = plant.thrust(n)
@@ -572,10 +616,15 @@ def simulate(
         "duration_s": duration,
         "t0_s": t0,
         "ocean_current_ned_m_s": current.tolist(),
-        "gains": {fl.name: getattr(gains, fl.name) for fl in fields(gains)},
-        "path": {"speed_m_s": path.speed, "holds_s": path.holds.tolist(),
-                 "heading_rad": path.heading, "start_time_s": path.start_time},
+        "controller": type(controller).__name__,
+        "guidance": type(path).__name__,
     }
+    if isinstance(controller, PaperController):
+        meta["gains"] = {fl.name: getattr(controller.gains, fl.name)
+                         for fl in fields(controller.gains)}
+    if isinstance(path, WaypointPath):
+        meta["path"] = {"speed_m_s": path.speed, "holds_s": path.holds.tolist(),
+                        "heading_rad": path.heading, "start_time_s": path.start_time}
     meta.update(metadata or {})
     names = vehicle.thruster_names
     records = tuple(
@@ -587,5 +636,6 @@ def simulate(
         t=t_grid, eta_ref=eta_ref_all, allocation_status=np.array(statuses), **rec,
         vehicle=vehicle.name, thruster_names=tuple(names),
         thrust_max=thrust_bounds(vehicle.thruster_params)[1], V_max=V_max.copy(),
-        allocator=allocator.method, faults=records, waypoints=path.waypoints,
+        allocator=allocator.method, faults=records,
+        waypoints=getattr(path, "waypoints", np.zeros((0, 3))),
         health_estimator=type(estimator).__name__, wall_time_s=wall, metadata=meta)

@@ -551,6 +551,15 @@ class Allocator(ABC):
         return thrust, [o[1] for o in out], [o[2] for o in out], [o[3] for o in out]
 
     # -- public API ---------------------------------------------------------------------------
+    def reset(self) -> None:  # noqa: B027 -- a hook: most methods have no memory to clear
+        """Forget what earlier calls left behind, before a new run.
+
+        The closed loop (:func:`auvctl.simulation.simulate`) calls it once at the start of
+        every run. The methods here are memoryless, so it does nothing; an allocator that
+        remembers its previous allocation (rate limits, dynamic allocation) clears it here.
+        The prepared per-health set-ups are not memory of this kind and are kept.
+        """
+
     def allocate(
         self, tau: ArrayLike, health: ThrusterHealth | None = None
     ) -> AllocationResult:
