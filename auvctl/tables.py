@@ -114,6 +114,8 @@ def json_key(column: str) -> str:
     -------
     str
     """
+    if re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", column):
+        return column
     name, _, unit = column.partition("[")
     unit = unit.rstrip("] ").strip()
     unit = _UNIT_WORDS.get(unit, unit.replace("/", "_per_").replace("^", ""))

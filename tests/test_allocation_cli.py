@@ -60,7 +60,12 @@ def test_faults_json_has_64_rows(capsys):
     out = run_json(capsys, ["faults", "--samples", "50", "--json"])
     assert len(out["rows"]) == 64
     row = {r["failed"]: r for r in out["rows"]}["T1, T2"]
-    assert row["lost DOFs"] == "X, K" and "Eq. 22" in row["closed form"]
+    # snake_case keys, the unit last; the labels as shown map from them.
+    assert row["lost_dofs"] == "X, K" and "Eq. 22" in row["closed_form"]
+    assert out["columns"]["max_N_N_m"] == "max N [N m]"
+    # T1 and T2 failed: no surge force is left (0 N), the sway thrusters keep both bounds:
+    # 2 x 79.23 N (the thrust at 24 V, test_thruster).
+    assert row["max_X_N"] == 0.0 and row["max_Y_N"] == pytest.approx(2 * 79.23, abs=0.01)
 
 
 def test_attainable_writes_figure_and_refuses_overwrite(tmp_path, capsys):

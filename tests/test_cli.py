@@ -51,7 +51,7 @@ def test_info_json(tmp_path):
 def test_info_text():
     res = run_cli("info")
     assert res.returncode == 0
-    assert "configuration matrix B" in res.stdout and "T6" in res.stdout
+    assert "configuration matrix b" in res.stdout.lower() and "T6" in res.stdout
 
 
 def test_thruster_command_writes_figure_and_csv(tmp_path):

@@ -59,7 +59,7 @@ def model_arrays(sys: ct.StateSpace) -> dict[str, Any]:
 
 
 def model_json(sys: ct.StateSpace) -> dict[str, Any]:
-    """:func:`model_arrays` as JSON-ready lists (matrices as lists of rows)."""
+    """:func:`model_arrays` of ``sys`` as JSON-ready lists (matrices as lists of rows)."""
     arr = model_arrays(sys)
     return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in arr.items()}
 

@@ -111,8 +111,7 @@ def allocation_matrix(vehicle: Vehicle, health: ThrusterHealth,
         alloc = PseudoInverseAllocator(vehicle)
         return np.column_stack([alloc.unsaturated(e, health) for e in np.eye(6)])
     tau0 = np.zeros(6) if tau0 is None else np.asarray(tau0, dtype=float)
-    if hasattr(allocator, "reset"):  # an allocator with memory starts from a clean state
-        allocator.reset()
+    allocator.reset()  # an allocator with memory starts from a clean state
     cols = [(allocator.allocate(tau0 + e, health).thrust
              - allocator.allocate(tau0 - e, health).thrust) / 2.0 for e in np.eye(6)]
     return np.column_stack(cols)
