@@ -480,7 +480,7 @@ class SimulationResult:
         """Every scalar series as a :class:`pandas.DataFrame` indexed by time ``t_s`` [s].
 
         The columns are those of :meth:`columns` (the CSV's: ``x_m``, ``u_m_s``,
-        ``thrust_T1_N``, ``X_demand_N`` ..., each with its unit), the values the result's
+        ``T_T1_N``, ``X_demand_N`` ..., each with its unit), the values the result's
         own arrays (no rounding); pandas is imported when called (python-control's
         convention). The run facts (vehicle, allocator, faults) are in ``DataFrame.attrs``.
 

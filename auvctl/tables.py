@@ -94,16 +94,18 @@ def format_value(value: Any, digits: int = 4) -> str:
 
 
 
-_UNIT_WORDS = {"-": "", "%": "pct", "°": "deg", "1/s": "per_s"}
+_UNIT_WORDS = {"-": "", "%": "pct", "°": "deg"}
 
 
 def json_key(column: str) -> str:
     """The snake_case JSON key of a column name, its unit last.
 
     ``"relative volume [-]"`` -> ``relative_volume`` (dimensionless: no unit),
-    ``"max K [N m]"`` -> ``max_K_N_m``, ``"residual max [N, N m]"`` -> ``residual_max_N_N_m``,
-    ``"error [%]"`` -> ``error_pct``; names already in snake case (``tau_s``) are kept.
-    DOF letters keep their case (``max_X_N``) so that they read as in the paper.
+    ``"max K [N m]"`` -> ``max_K_Nm``, ``"residual max [N, N m]"`` -> ``residual_max_N_Nm``,
+    ``"speed [m/s]"`` -> ``speed_m_s`` (as the columns of a simulation result),
+    ``"error [%]"`` -> ``error_pct``, ``"gain margin [dB]"`` -> ``gain_margin_dB``; names
+    that are already identifiers (``tau_s``, ``dT_dV_N_per_V``) are kept. DOF letters and
+    short acronyms keep their case (``max_X_N``), units are written as they are.
 
     Parameters
     ----------
@@ -118,11 +120,12 @@ def json_key(column: str) -> str:
         return column
     name, _, unit = column.partition("[")
     unit = unit.rstrip("] ").strip()
-    unit = _UNIT_WORDS.get(unit, unit.replace("/", "_per_").replace("^", ""))
-    text = f"{name} {unit}".replace("s.e.", "se").replace("rel.", "relative")
-    words = re.findall(r"[A-Za-z0-9]+", text)
-    return "_".join(w if len(w) == 1 and w.isupper() else
-                    (w if w.isupper() and len(w) <= 3 else w.lower()) for w in words)
+    # As the simulation's columns (u_m_s, K_demand_Nm): "/" becomes "_", spaces go.
+    unit = _UNIT_WORDS.get(unit, unit.replace("/", "_").replace(" ", ""))
+    name = name.replace("s.e.", "se").replace("rel.", "relative")
+    words = [w if w.isupper() and len(w) <= 3 else w.lower()
+             for w in re.findall(r"[A-Za-z0-9]+", name)]
+    return "_".join(words + re.findall(r"[A-Za-z0-9]+", unit))  # the unit as written: dB
 
 
 def _text_cell(value: Any, digits: int) -> str:

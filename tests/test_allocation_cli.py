@@ -62,7 +62,7 @@ def test_faults_json_has_64_rows(capsys):
     row = {r["failed"]: r for r in out["rows"]}["T1, T2"]
     # snake_case keys, the unit last; the labels as shown map from them.
     assert row["lost_dofs"] == "X, K" and "Eq. 22" in row["closed_form"]
-    assert out["columns"]["max_N_N_m"] == "max N [N m]"
+    assert out["columns"]["max_N_Nm"] == "max N [N m]"
     # T1 and T2 failed: no surge force is left (0 N), the sway thrusters keep both bounds:
     # 2 x 79.23 N (the thrust at 24 V, test_thruster).
     assert row["max_X_N"] == 0.0 and row["max_Y_N"] == pytest.approx(2 * 79.23, abs=0.01)
@@ -75,3 +75,21 @@ def test_attainable_writes_figure_and_refuses_overwrite(tmp_path, capsys):
     assert out["rank"] == 5 and 0 < out["relative_volume"] < 1
     assert main(["attainable", "--out", str(tmp_path)]) == 2
     assert "pass --overwrite" in capsys.readouterr().err
+
+
+def test_allocate_message_and_table_share_the_residual_sign(capsys):
+    # T1, T2 failed: surge is lost; a 10 N surge demand cannot be met at all, so the
+    # residual achieved - demand is -10 N in X, in the message and in the JSON alike.
+    out = run_json(capsys, ["allocate", "--tau", "10", "0", "0", "0", "0", "5", "--failed",
+                            "1,2", "--method", "pinv", "--repeat", "3", "--json"])
+    r = out["results"][0]
+    assert r["status"] == "dof_lost" and r["residual_N_Nm"][0] == pytest.approx(-10.0)
+    assert "X (-10)" in r["message"] and "achieved - demand" in r["message"]
+    # Times: the median of the repeated calls, and the first call (with set-up) apart.
+    assert r["timing_repeats"] == 3 and r["solve_time_s"] > 0 and r["first_call_s"] > 0
+    assert main(["allocate", "--tau", "10", "0", "0", "0", "0", "5", "--failed", "1,2",
+                 "--method", "pinv"]) == 0
+    text = capsys.readouterr().out
+    assert "residual = achieved - demand" in text and "us per call, first call" in text
+    residual_row = next(x for x in text.splitlines() if x.strip().startswith("residual "))
+    assert residual_row.split()[1] == "-10.000"

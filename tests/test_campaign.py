@@ -408,3 +408,19 @@ def test_cli_detect(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "T4 jammed at 4 s: declared jammed at 4.6" in text
     assert (tmp_path / "d" / "residual_T4.png").exists()
+
+
+def test_campaign_rows_and_summary_to_pandas(small, serial_rows):
+    pytest.importorskip("pandas")
+    from auvctl.campaign import CampaignResult
+    from auvctl.campaign.rows import COLUMNS
+    from auvctl.campaign.summary import summarize
+
+    df = CampaignResult(campaign=small, rows=serial_rows).to_pandas()
+    assert list(df.columns) == list(COLUMNS) and len(df) == len(serial_rows)
+    for c in ("max_error_after_fault_m", "allocator"):
+        if c in COLUMNS:  # the row's own values, unchanged
+            assert df[c].tolist() == [r[c] for r in serial_rows]
+    table = summarize(serial_rows)
+    sdf = table.to_pandas()
+    assert sdf.values.tolist() == [list(r) for r in table.rows]

@@ -69,6 +69,23 @@ class CampaignResult:
     files: list[Path] = field(default_factory=list)
     complete: bool = False
 
+    def to_pandas(self):
+        """The rows as a :class:`pandas.DataFrame`, one column per field of
+        :data:`~auvctl.campaign.rows.COLUMNS` (pandas is imported when called).
+
+        The summary per fault set and allocator is ``summarize(result.rows).to_pandas()``.
+
+        Returns
+        -------
+        pandas.DataFrame
+        """
+        import pandas as pd
+
+        from .rows import COLUMNS
+
+        return pd.DataFrame([{c: r.get(c) for c in COLUMNS} for r in self.rows],
+                            columns=list(COLUMNS))
+
 
 def _connect(scheduler: str, timeout: float):
     """A client of the scheduler at ``scheduler``, or one clear :class:`ParameterError`."""
