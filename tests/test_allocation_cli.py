@@ -91,5 +91,5 @@ def test_allocate_message_and_table_share_the_residual_sign(capsys):
                  "--method", "pinv"]) == 0
     text = capsys.readouterr().out
     assert "residual = achieved - demand" in text and "us per call, first call" in text
-    residual_row = next(x for x in text.splitlines() if x.strip().startswith("residual "))
+    residual_row = next(x for x in text.splitlines() if x.startswith("  residual "))
     assert residual_row.split()[1] == "-10.000"
