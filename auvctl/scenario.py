@@ -175,15 +175,18 @@ class Scenario:
         progress : callable, optional
             Progress callback, ``progress(dt)`` [s].
         **kwargs
-            Passed on to :func:`~auvctl.simulation.simulate` (e.g. ``health_estimator``).
+            Passed on to :func:`~auvctl.simulation.simulate` (e.g. ``health_estimator``,
+            or ``controller``, which then replaces the scenario's gains).
         """
         alloc = allocator or self.make_allocator()
         meta = {"scenario": self.name, "scenario_file": self.file,
                 "scenario_description": self.description, "overrides": list(self.overrides),
                 "allocator_options": dict(self.allocator_options)}
         meta.update(kwargs.pop("metadata", {}))
+        # A controller of the caller's replaces the paper's law and its gains.
+        gains = None if kwargs.get("controller") is not None else self.gains
         return simulate(
-            self.vehicle, self.path, alloc, duration=self.duration, gains=self.gains,
+            self.vehicle, self.path, alloc, duration=self.duration, gains=gains,
             faults=self.faults, ocean_current=self.ocean_current, options=self.options,
             eta0=self.eta0, nu0=self.nu0, metadata=meta, progress=progress, **kwargs)
 

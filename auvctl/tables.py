@@ -104,8 +104,9 @@ def json_key(column: str) -> str:
     ``"max K [N m]"`` -> ``max_K_Nm``, ``"residual max [N, N m]"`` -> ``residual_max_N_Nm``,
     ``"speed [m/s]"`` -> ``speed_m_s`` (as the columns of a simulation result),
     ``"error [%]"`` -> ``error_pct``, ``"gain margin [dB]"`` -> ``gain_margin_dB``; names
-    that are already identifiers (``tau_s``, ``dT_dV_N_per_V``) are kept. DOF letters and
-    short acronyms keep their case (``max_X_N``), units are written as they are.
+    that are already identifiers (``tau_s``, ``dT_dV_N_per_V``) are kept. DOF letters keep
+    their case (``max_X_N``), other words are lower case (``relative_volume_xyn``), units
+    are written as they are.
 
     Parameters
     ----------
@@ -123,7 +124,7 @@ def json_key(column: str) -> str:
     # As the simulation's columns (u_m_s, K_demand_Nm): "/" becomes "_", spaces go.
     unit = _UNIT_WORDS.get(unit, unit.replace("/", "_").replace(" ", ""))
     name = name.replace("s.e.", "se").replace("rel.", "relative")
-    words = [w if w.isupper() and len(w) <= 3 else w.lower()
+    words = [w if len(w) == 1 and w.isupper() else w.lower()
              for w in re.findall(r"[A-Za-z0-9]+", name)]
     return "_".join(words + re.findall(r"[A-Za-z0-9]+", unit))  # the unit as written: dB
 

@@ -28,7 +28,7 @@ extensions = [
 ]
 
 templates_path: list[str] = []
-exclude_patterns = ["_build", "**.ipynb_checkpoints", "examples"]
+exclude_patterns = ["_build", "**.ipynb_checkpoints", "examples", "_screens"]
 
 html_theme = "pydata_sphinx_theme"
 html_title = "auvctl"
@@ -89,5 +89,14 @@ def _write_cli_reference(app) -> None:
         target.write_text(text)
 
 
+def _write_screens(app) -> None:
+    """Run the commands shown as terminal screens (docs/screens.py) into docs/_screens."""
+    sys.path.insert(0, str(Path(app.srcdir)))
+    from screens import write_screens
+
+    write_screens(Path(app.srcdir) / "_screens")
+
+
 def setup(app):
     app.connect("builder-inited", _write_cli_reference)
+    app.connect("builder-inited", _write_screens)

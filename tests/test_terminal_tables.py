@@ -62,7 +62,7 @@ def test_json_key():
     assert json_key("relative volume [-]") == "relative_volume"
     assert json_key("max K [N m]") == "max_K_Nm"
     assert json_key("pinv share s.e. [-]") == "pinv_share_se"
-    assert json_key("rel. volume XYN [-]") == "relative_volume_XYN"
+    assert json_key("rel. volume XYN [-]") == "relative_volume_xyn"
     assert json_key("error [%]") == "error_pct"
     # Names that are already identifiers are kept as they are.
     assert json_key("dT_dV_N_per_V") == "dT_dV_N_per_V" and json_key("tau_s") == "tau_s"

@@ -47,7 +47,8 @@ def run(args: argparse.Namespace) -> int:
     paths = save_figure(ax.figure, out / stem)
     m = attainable_metrics(vehicle, health, seed=args.seed)
     summary = {"vehicle": vehicle.name, "health": health.describe(vehicle.thruster_names),
-               **m.to_dict(), "files": [str(p) for p in paths] + [str(out / "metrics.json")]}
+               **_with_units(m.to_dict()),
+               "files": [str(p) for p in paths] + [str(out / "metrics.json")]}
     import json
 
     from ._common import to_jsonable
@@ -64,3 +65,10 @@ def run(args: argparse.Namespace) -> int:
           + " ".join(f"{x:.4g}" for x in np.asarray(m.max_along_axis)))
     print("wrote " + ", ".join(summary["files"]))
     return 0
+
+
+def _with_units(metrics: dict) -> dict:
+    """``max_X`` .. ``max_N`` as ``max_X_N`` .. ``max_N_Nm`` (the JSON keys carry units)."""
+    units = {"X": "N", "Y": "N", "Z": "N", "K": "Nm", "M": "Nm", "N": "Nm"}
+    return {(f"{k}_{units[k[4:]]}" if k.startswith("max_") and k[4:] in units else k): v
+            for k, v in metrics.items()}

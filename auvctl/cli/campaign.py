@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ._common import print_json
+from ._common import print_json, terminal_width
 
 _OUT_DEFAULT = "out/campaign/<campaign name>"
 
@@ -113,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
           "the end of the path")
     from ..campaign import summarize
 
-    print(summarize(result.rows).to_markdown(3))
+    print(summarize(result.rows).to_text(terminal_width(), digits=3), end="")
     for r in result.rows:
         if r["status"] == "error":
             print(f"  failed: {r['run_id']} ({r['fault_set']} at {r['fault_time_s']} s, "
