@@ -35,7 +35,7 @@ import daqp  # noqa: F401 - version below
 import numpy as np
 
 from auvctl import load_vehicle
-from auvctl.allocation import ALLOCATOR_NAMES, make_allocator
+from auvctl.allocation import ALLOCATOR_NAMES, METHODS, make_allocator
 from auvctl.health import ThrusterHealth
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -87,7 +87,8 @@ def main() -> None:
         "T4 failed": ThrusterHealth.from_failed(vehicle, ["T4"]),
         "T1, T4 failed": ThrusterHealth.from_failed(vehicle, ["T1", "T4"]),
     }
-    allocators = {name: make_allocator(name, vehicle) for name in ALLOCATOR_NAMES}
+    allocators = {name: make_allocator(name, vehicle) for name in ALLOCATOR_NAMES
+                  if METHODS[name].family in ("paper", "qp")}
     for a in allocators.values():  # warm up (first cvxpy solve compiles the problem)
         a.allocate(taus[0])
     rows = []

@@ -589,6 +589,7 @@ def simulate(
     V_prev = np.zeros(m)
     T_cmd_prev = np.zeros(m)
     health = estimator.reset(vehicle, t0)
+    allocator.reset()
     energy = 0.0
     report_every = max(1, K // 200)
     last_reported = t0

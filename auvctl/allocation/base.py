@@ -528,6 +528,13 @@ class Allocator(ABC):
         self._last_health, self._last_setup = health, s
         return s
 
+    def reset(self) -> None:  # noqa: B027 - optional hook
+        """Forget what earlier calls left behind (a no-op for memoryless methods).
+
+        Called once at the start of every closed-loop run; the rate-limited and dynamic
+        methods keep their previous thrust between calls and clear it here.
+        """
+
     def _prepare(self, s: AllocationSetup) -> None:  # noqa: B027 - optional hook
         """Fill ``s.data`` with method-specific data for this health state."""
 

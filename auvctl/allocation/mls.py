@@ -73,7 +73,6 @@ def minimal_ls(
     iterations : int
     converged : bool
     """
-    n = A.shape[1]
     x = np.clip(xd, lb, ub)
     upper = x >= ub
     lower = (x <= lb) & ~upper

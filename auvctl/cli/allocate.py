@@ -9,6 +9,19 @@ from ._common import print_json
 _METHODS = ("pinv", "pinv-scaled", "closed-form", "qp", "fast-qp")
 
 
+def _method_help() -> str:
+    """One line per method for ``--help`` (from the registry, which imports nothing heavy)."""
+    from ..allocation import METHODS
+
+    return "; ".join(f"{name}: {e.description}" for name, e in METHODS.items())
+
+
+def _all_methods() -> tuple[str, ...]:
+    from ..allocation import ALLOCATOR_NAMES
+
+    return ALLOCATOR_NAMES
+
+
 def add_failed_argument(p: argparse.ArgumentParser) -> None:
     """``--failed 1,4`` (numbers or names) shared by the allocation commands."""
     p.add_argument("--failed", default="", metavar="LIST",
@@ -29,9 +42,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "allocate",
         help="allocate a demanded force tau = [X Y Z K M N] to the thrusters",
         description="Allocate a demanded generalised force (body frame, N and N m) to the "
-        "thrusters with the paper's pseudo-inverse family or the constrained QP, for a health "
-        "state; print thrusts [N], voltages [V], the achieved force, the residual and the "
-        "status of each method.",
+        "thrusters with the paper's pseudo-inverse family, the constrained QP or the standard "
+        "methods of the literature, for a health state; print thrusts [N], voltages [V], the "
+        "achieved force, the residual and the status of each method.",
     )
     p.add_argument("--tau", nargs=6, type=float, required=True,
                    metavar=("X", "Y", "Z", "K", "M", "N"),
@@ -39,8 +52,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--vehicle", default="paper-auv",
                    help="built-in vehicle name or TOML file (default paper-auv)")
     add_failed_argument(p)
-    p.add_argument("--method", default="all", choices=[*_METHODS, "all"],
-                   help="allocation method (default all)")
+    p.add_argument("--method", default="all", choices=[*_all_methods(), "all", "literature"],
+                   help="allocation method, or 'all' for the paper's and the QPs (default), "
+                        "or 'literature' for every method: " + _method_help())
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.set_defaults(func=run)
 
@@ -56,13 +70,18 @@ def run(args: argparse.Namespace) -> int:
 
     vehicle = load_vehicle(args.vehicle)
     health = parse_failed(vehicle, args.failed)
-    methods = _METHODS if args.method == "all" else (args.method,)
+    if args.method == "all":
+        methods = _METHODS
+    elif args.method == "literature":
+        methods = _all_methods()
+    else:
+        methods = (args.method,)
     results, skipped = [], {}
     for name in methods:
         try:
             alloc = make_allocator(name, vehicle)
         except ParameterError as exc:
-            if args.method == "all":  # closed forms on a vehicle that is not the paper's
+            if args.method in ("all", "literature"):  # closed forms on another layout
                 skipped[name] = str(exc)
                 continue
             raise

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..allocation import ALLOCATOR_NAMES, make_allocator
+from ..allocation import ALLOCATOR_NAMES, METHODS, make_allocator
 from ..allocation.compare import attainable_demands, compare_allocators
 from ..allocation.faultcases import fault_case_table
 from ..health import ThrusterHealth
@@ -73,7 +73,8 @@ def run(out: Path, quick: bool = False) -> StudyResult:
                          "thrusters, relative to the healthy vehicle."))
 
     taus = attainable_demands(paper, n_demands, seed=2)
-    allocators = [make_allocator(name, paper) for name in ALLOCATOR_NAMES]
+    allocators = [make_allocator(name, paper) for name in ALLOCATOR_NAMES
+                  if METHODS[name].family in ("paper", "qp")]
     for label, health in (("healthy", None),
                           ("T4 failed", ThrusterHealth.from_failed(paper, ["T4"]))):
         comparison = compare_allocators(allocators, taus, health)

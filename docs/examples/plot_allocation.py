@@ -17,7 +17,7 @@ documentation is built.
 import numpy as np
 
 from auvctl import load_vehicle
-from auvctl.allocation import ALLOCATOR_NAMES, make_allocator
+from auvctl.allocation import ALLOCATOR_NAMES, METHODS, make_allocator
 from auvctl.allocation.compare import attainable_demands, compare_allocators
 from auvctl.allocation.faultcases import fault_case_table
 from auvctl.health import ThrusterHealth
@@ -70,7 +70,8 @@ fault_volume_plot(table, top=22)
 # reference's thrusts at a few microseconds per call. (The timings here come from a
 # documentation build on a shared machine; see the benchmark table for measured ones.)
 taus = attainable_demands(paper, 300, seed=2)
-allocators = [make_allocator(name, paper) for name in ALLOCATOR_NAMES]
+allocators = [make_allocator(name, paper) for name in ALLOCATOR_NAMES
+              if METHODS[name].family in ("paper", "qp")]
 for health in (None, h_t4):
     comparison = compare_allocators(allocators, taus, health)
     print(comparison.table.to_markdown(digits=3))  # caption, then the table

@@ -1,0 +1,248 @@
+"""Per-period thrust-change bounds from the thruster model, and rate-limited allocation.
+
+A thruster cannot change its thrust arbitrarily within one control period ``h``: its rotor
+obeys Eq. 11, ``2 pi Jp dn/dt = Km (V - 2 pi Km n) / Ra - Qnn |n| n``, with ``|V| <= V_cap``
+(``V_cap = min(V_limit, V_max)``). From a rotor at the steady speed of the previous thrust
+``T_prev`` (``n0 = sign(T) sqrt(|T| / (e Tnn))``), the fastest changes over one period are
+those under ``V = +V_cap`` and ``V = -V_cap``; they give the reachable speeds
+``[n_lo(n0), n_hi(n0)]`` and thrusts ``[T_lo, T_hi] = e Tnn |n| n``. So the rate bounds are
+derived from the same model the simulation integrates, not chosen by hand.
+
+:class:`ThrustRateLimits` computes ``n_lo`` and ``n_hi`` once per health state on a grid of
+401 start speeds over ``[-n_max, n_max]`` by integrating :func:`auvctl.thruster.thruster_rhs`
+with the classical Runge-Kutta method (100 steps per period; the rotor time constant is
+about 0.05 s, so the step is 0.02 time constants and the integration error is below 1e-9
+rps), and interpolates linearly per call (a few microseconds). The interpolation error is
+below 2e-3 N on the paper's thruster at 10 Hz (tested against a direct integration).
+
+:class:`RateLimitedAllocator` (method ``"sls-rate"``) is sequential least squares
+(:mod:`auvctl.allocation.sequential`) with the bounds ``[max(lb, T_lo), min(ub, T_hi)]``. It
+keeps its previous thrust in the instance (updated by every call; cleared to zero, the rotor
+at rest, by :meth:`~RateLimitedAllocator.reset`, which the simulation calls at the start of a
+run).
+
+A previous thrust that the new health state makes unreachable (a working thruster whose
+voltage limit dropped below what its rotor can be braked from within one period) is handled
+by a documented fallback: that thruster's interval becomes the nearest reachable bound, the
+result has status ``"fallback"`` and the message names the thruster. A failed thruster is 0
+whatever its previous thrust (its rotor no longer matters). A previous thrust given to
+:meth:`~RateLimitedAllocator.reset` that is not within the healthy bounds is an
+:class:`~auvctl.exceptions.InputError`.
+
+References
+----------
+Härkegård, O., "Dynamic control allocation using constrained quadratic programming",
+J. Guidance, Control, and Dynamics 27(6), 2004 (rate limits as position limits per
+sample); Fossen 2021, section 11.2.4; Rauber et al., Eq. 11 (the rotor model).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..exceptions import InputError
+from ..health import ThrusterHealth
+from ..params import Vehicle
+from ..thruster import thruster_rhs
+from .base import AllocationSetup
+from .sequential import SequentialLSAllocator
+
+__all__ = ["ThrustRateLimits", "RateLimitedAllocator", "DEFAULT_PERIOD", "reachable_speeds"]
+
+#: Control period [s] assumed when none is given: the paper's 10 Hz control rate.
+DEFAULT_PERIOD = 0.1
+#: Grid points of start speed, and RK4 steps per period, of the rate-limit table.
+GRID_POINTS = 401
+RK4_STEPS = 100
+
+
+def reachable_speeds(
+    n0: NDArray[np.float64], V_cap: NDArray[np.float64], period: float, p,
+    steps: int = RK4_STEPS,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Rotor speeds after ``period`` under ``-V_cap`` and ``+V_cap`` from ``n0`` [rps].
+
+    Parameters
+    ----------
+    n0 : (k, m) ndarray
+        Start speeds [rps], one column per thruster.
+    V_cap : (m,) ndarray
+        Voltage limit per thruster [V].
+    period : float
+        Control period [s].
+    p : ThrusterParams
+        Thruster parameters.
+    steps : int, default 100
+        RK4 steps.
+
+    Returns
+    -------
+    n_lo, n_hi : (k, m) ndarray
+        Speeds [rps].
+    """
+    dt = period / steps
+
+    def run(V: NDArray[np.float64]) -> NDArray[np.float64]:
+        n = np.array(n0, dtype=float)
+        for _ in range(steps):
+            k1 = thruster_rhs(0.0, n, V, p)
+            k2 = thruster_rhs(0.0, n + 0.5 * dt * k1, V, p)
+            k3 = thruster_rhs(0.0, n + 0.5 * dt * k2, V, p)
+            k4 = thruster_rhs(0.0, n + dt * k3, V, p)
+            n = n + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return n
+
+    return run(-V_cap), run(V_cap)
+
+
+class ThrustRateLimits:
+    """Reachable thrust interval after one control period, per thruster (see the module).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    health : ThrusterHealth
+        Effectiveness and voltage limits.
+    period : float
+        Control period [s], > 0.
+    """
+
+    def __init__(self, vehicle: Vehicle, health: ThrusterHealth, period: float) -> None:
+        p = vehicle.thruster_params
+        m = vehicle.n_thrusters
+        V_max = np.broadcast_to(np.asarray(p.V_max, float), (m,))
+        self.V_cap = np.minimum(health.V_limit, V_max)
+        self.e = np.where(health.working, health.effectiveness, 1.0)
+        self.Tnn = np.broadcast_to(np.asarray(p.Tnn, float), (m,))
+        from ..thruster import steady_speed
+
+        n_max = steady_speed(V_max, p) * np.ones(m)
+        self.grid = np.linspace(-1.0, 1.0, GRID_POINTS)[:, None] * n_max[None, :]
+        self.n_lo, self.n_hi = reachable_speeds(self.grid, self.V_cap, period, p)
+        self.period = period
+
+    def bounds(self, T_prev: NDArray[np.float64]) -> tuple[NDArray[np.float64],
+                                                           NDArray[np.float64]]:
+        """Reachable delivered thrust ``[T_lo, T_hi]`` after one period from ``T_prev`` [N].
+
+        Parameters
+        ----------
+        T_prev : (m,) ndarray
+            Previous delivered thrust [N] (rotor assumed at its steady speed).
+
+        Returns
+        -------
+        T_lo, T_hi : (m,) ndarray
+            [N].
+        """
+        x = T_prev / (self.e * self.Tnn)
+        n0 = np.sign(x) * np.sqrt(np.abs(x))
+        m = n0.size
+        lo = np.array([np.interp(n0[i], self.grid[:, i], self.n_lo[:, i]) for i in range(m)])
+        hi = np.array([np.interp(n0[i], self.grid[:, i], self.n_hi[:, i]) for i in range(m)])
+        k = self.e * self.Tnn
+        return k * np.abs(lo) * lo, k * np.abs(hi) * hi
+
+
+class RateLimitedAllocator(SequentialLSAllocator):
+    """Sequential least squares within per-period thrust-change bounds (``"sls-rate"``).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    period : float, default 0.1
+        Control period [s] (the simulation's ``1 / control_rate``).
+    weights : (m,) array_like, optional
+        Thrust weights of the effort phase; ones if omitted.
+    dof_weights : (6,) array_like, optional
+        Residual weights; ones if omitted.
+
+    Examples
+    --------
+    >>> from auvctl import load_vehicle
+    >>> from auvctl.allocation import make_allocator
+    >>> alloc = make_allocator("sls-rate", load_vehicle("paper-auv"))
+    >>> r = alloc.allocate([150.0, 0, 0, 0, 0, 0])  # from rest: one period is not enough
+    >>> r.status, bool(r.thrust[0] < 75.0)
+    ('saturated', True)
+    """
+
+    method = "sls-rate"
+
+    def __init__(self, vehicle: Vehicle, *, period: float = DEFAULT_PERIOD,
+                 weights: ArrayLike | None = None, dof_weights: ArrayLike | None = None
+                 ) -> None:
+        super().__init__(vehicle, weights=weights, dof_weights=dof_weights)
+        if not (np.isfinite(period) and period > 0):
+            raise InputError(f"period [s]: expected a positive control period, got {period!r}")
+        self.period = float(period)
+        self.rate_limited = True
+        self.previous = np.zeros(self.m)
+
+    def reset(self, previous: ArrayLike | None = None) -> None:
+        """Start again from rest, or from the thrust ``previous`` [N].
+
+        Parameters
+        ----------
+        previous : (m,) array_like, optional
+            Thrust the thrusters deliver now [N]; zero (rotors at rest) if omitted.
+
+        Raises
+        ------
+        InputError
+            If ``previous`` is not ``m`` finite thrusts within the healthy bounds.
+        """
+        if previous is None:
+            self.previous = np.zeros(self.m)
+            return
+        T = np.asarray(previous, dtype=float)
+        ub = self.setup(None).ub
+        if T.shape != (self.m,) or not np.all(np.isfinite(T)) or np.any(np.abs(T) > ub):
+            raise InputError(
+                f"previous thrust [N]: expected {self.m} finite values within the healthy "
+                f"bounds +-{np.round(ub, 3).tolist()}, got {np.asarray(previous).tolist()}")
+        self.previous = T.copy()
+
+    def _prepare(self, s: AllocationSetup) -> None:
+        super()._prepare(s)
+        if self.rate_limited:
+            s.data["rate"] = ThrustRateLimits(self.vehicle, s.health, self.period)
+
+    def call_bounds(self, s: AllocationSetup) -> tuple[NDArray[np.float64],
+                                                       NDArray[np.float64], str]:
+        """This call's thrust bounds [N] and a fallback message (``""`` if none)."""
+        if not self.rate_limited:
+            return s.lb, s.ub, ""
+        lo, hi = s.data["rate"].bounds(np.where(s.working, self.previous, 0.0))
+        lb = np.maximum(s.lb, lo)
+        ub = np.minimum(s.ub, hi)
+        bad = s.working & (lb > ub)
+        if not bad.any():
+            return lb, ub, ""
+        # Documented fallback: the nearest bound the thruster can still reach.
+        near = np.where(hi[bad] < s.lb[bad], s.lb[bad], s.ub[bad])
+        lb[bad] = ub[bad] = near
+        names = ", ".join(f"{s.names[i]} (previous {self.previous[i]:.4g} N, bounds "
+                          f"+-{s.ub[i]:.4g} N)" for i in np.flatnonzero(bad))
+        return lb, ub, (f"rate limit relaxed: the previous thrust of {names} cannot be "
+                        "brought within the bounds in one period; held at the nearest bound")
+
+    def desired(self, s: AllocationSetup) -> tuple[NDArray[np.float64],
+                                                   NDArray[np.float64] | None]:
+        """Desired thrust and effort weights of the effort phase (zero, thrust weights)."""
+        return np.zeros(self.m), None
+
+    def _solve(self, tau: NDArray[np.float64], s: AllocationSetup
+               ) -> tuple[NDArray[np.float64], str | None, str, str]:
+        lb, ub, relaxed = self.call_bounds(s)
+        Td, w = self.desired(s)
+        T, info = self.solve_scaled(tau, s, lb, ub, Td, w)
+        T = np.minimum(np.maximum(T, lb), ub)
+        self.previous = T
+        if relaxed:
+            return T, "fallback", relaxed, info.status
+        if not info.ok:
+            return T, "inaccurate", f"{info.status}; the error phase's thrust is used", \
+                info.status
+        return T, None, "", info.status
