@@ -28,6 +28,7 @@ COMMANDS: list[str] = [
     "linearize",
     "scenarios",
     "allocate",
+    "methods",
     "faults",
     "attainable",
     "campaign",

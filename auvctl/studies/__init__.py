@@ -125,6 +125,7 @@ STUDIES: list[str] = [
     "thruster",
     "linear",
     "allocation",
+    "allocation_methods",
     "paper_cases",
     "detection",
     "campaign",

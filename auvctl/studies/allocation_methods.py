@@ -1,0 +1,71 @@
+"""Study: the allocation methods of the literature side by side, on the paper's AUV and the
+BlueROV2 Heavy, healthy and under faults, open and closed loop (Bodson's measures)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..allocation.method_comparison import (
+    OCEAN_CURRENT,
+    closed_loop_comparison,
+    compare_methods,
+)
+from ..params import load_vehicle
+from ..plotting._style import save_figure
+from ..plotting.allocation_methods import cost_accuracy_plot, met_share_plot
+from . import FigureOut, StudyResult, TableOut
+
+__all__ = ["TITLE", "run"]
+
+TITLE = "Allocation methods of the literature compared: accuracy, cost, closed loop"
+
+
+def run(out: Path, quick: bool = False) -> StudyResult:
+    """Compare every allocation method on both vehicles and in the closed loop.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        Folder to write into (exists).
+    quick : bool, default False
+        100 demands inside and 40 outside the set per health state (instead of 400 and
+        200), and closed-loop runs of 250 s (instead of the scenario's 500 s).
+
+    Returns
+    -------
+    StudyResult
+    """
+    n_in, n_out, duration = (100, 40, 250.0) if quick else (400, 200, None)
+    result = StudyResult(
+        key="allocation_methods", title=TITLE,
+        intro="The standard allocation methods (redistributed pseudo-inverse, direct "
+              "allocation, l1 by linear programming, sequential and minimal least squares, "
+              "the fixed-point method, PX4's desaturation, rate-limited and dynamic "
+              "allocation) beside the paper's pseudo-inverse and the weighted QP, all under "
+              "the same voltage-derived thrust bounds. Met share: Bodson's measure, the share "
+              f"of uniform samples of the attainable set ({n_in} per health state) met "
+              "exactly; its standard error is in the tables.")
+    comparisons = {}
+    for vname in ("paper-auv", "bluerov2-heavy"):
+        c = compare_methods(load_vehicle(vname), n_inside=n_in, n_outside=n_out, seed=0)
+        comparisons[vname] = c
+        stem = f"methods_{vname.replace('-', '_')}"
+        c.table.save(out / stem)
+        result.tables.append(TableOut(stem, c.table))
+        save_figure(met_share_plot(c, title=f"{vname}: share of the attainable set met "
+                                   "exactly"), out / f"{stem}_met")
+        result.figures.append(FigureOut(
+            f"{stem}_met", f"{vname}: share of the attainable set (uniform samples) on which "
+            "each method meets the demand exactly, healthy, under every single fault and "
+            "with T1 and T4 failed. The optimisation-based methods meet all of it; the "
+            "pseudo-inverse family and PX4 lose the part where one thruster saturates "
+            "first; the fixed-point method's effort term never meets a demand exactly."))
+    save_figure(cost_accuracy_plot(comparisons), out / "methods_cost_accuracy")
+    result.figures.append(FigureOut(
+        "methods_cost_accuracy", "Time per call against met share, means over the health "
+        "states; the number in brackets is the mean direction error outside the set "
+        "(0 for the direction-preserving methods)."))
+    cl = closed_loop_comparison(duration=duration, current=OCEAN_CURRENT)
+    cl.save(out / "methods_closed_loop")
+    result.tables.append(TableOut("methods_closed_loop", cl))
+    return result
