@@ -251,6 +251,7 @@ def closed_loop_comparison(
     *,
     duration: float | None = None,
     current: Sequence[float] = OCEAN_CURRENT,
+    without_current: bool = True,
 ) -> Table:
     """Case 2, and Case 2 in an ocean current, once per method (see the module docstring).
 
@@ -262,6 +263,8 @@ def closed_loop_comparison(
         Run length [s]; the scenario's 500 s if omitted (at least 210 s keeps both faults).
     current : (3,) sequence of float
         Ocean current of the second scenario, NED [m/s].
+    without_current : bool, default True
+        Also run Case 2 without a current.
 
     Returns
     -------
@@ -273,9 +276,9 @@ def closed_loop_comparison(
 
     base = [] if duration is None else [f"duration={float(duration)!r}"]
     cur = "[" + ", ".join(f"{float(c)!r}" for c in current) + "]"
-    scenarios = [("Case 2", base),
-                 (f"Case 2, current {list(map(float, current))} m/s NED",
-                  [*base, f"environment.current={cur}"])]
+    scenarios = [("Case 2", base)] if without_current else []
+    scenarios.append((f"Case 2, current {list(map(float, current))} m/s NED",
+                      [*base, f"environment.current={cur}"]))
     table = Table(columns=[
         "scenario", "method", "max position error [m]", "rms position error [m]",
         "final position error [m]", "energy [kJ]", "saturated time [s]",

@@ -9,6 +9,7 @@ from ..allocation.method_comparison import (
     OCEAN_CURRENT,
     closed_loop_comparison,
     compare_methods,
+    fault_sets,
 )
 from ..params import load_vehicle
 from ..plotting._style import save_figure
@@ -19,6 +20,9 @@ __all__ = ["TITLE", "run"]
 
 TITLE = "Allocation methods of the literature compared: accuracy, cost, closed loop"
 
+#: Closed-loop methods of the quick version (one of each kind).
+QUICK_LOOP_METHODS = ("pinv", "fast-qp", "lp-error", "px4", "sls-rate", "dynamic")
+
 
 def run(out: Path, quick: bool = False) -> StudyResult:
     """Compare every allocation method on both vehicles and in the closed loop.
@@ -28,14 +32,15 @@ def run(out: Path, quick: bool = False) -> StudyResult:
     out : pathlib.Path
         Folder to write into (exists).
     quick : bool, default False
-        100 demands inside and 40 outside the set per health state (instead of 400 and
-        200), and closed-loop runs of 250 s (instead of the scenario's 500 s).
+        40 demands inside and 10 outside the set (instead of 400 and 200) for three health
+        states per vehicle (healthy, T4 failed, T1 and T4 failed; instead of all), and one
+        closed-loop scenario (in the current) of 210 s with :data:`QUICK_LOOP_METHODS`.
 
     Returns
     -------
     StudyResult
     """
-    n_in, n_out, duration = (100, 40, 250.0) if quick else (400, 200, None)
+    n_in, n_out = (40, 10) if quick else (400, 200)
     result = StudyResult(
         key="allocation_methods", title=TITLE,
         intro="The standard allocation methods (redistributed pseudo-inverse, direct "
@@ -47,7 +52,12 @@ def run(out: Path, quick: bool = False) -> StudyResult:
               "exactly; its standard error is in the tables.")
     comparisons = {}
     for vname in ("paper-auv", "bluerov2-heavy"):
-        c = compare_methods(load_vehicle(vname), n_inside=n_in, n_outside=n_out, seed=0)
+        vehicle = load_vehicle(vname)
+        healths = None
+        if quick:  # healthy, one fault, the paper's double fault
+            healths = [fs for fs in fault_sets(vehicle)
+                       if fs[0] in ("healthy", "T4 failed", "T1 and T4 failed")]
+        c = compare_methods(vehicle, healths=healths, n_inside=n_in, n_outside=n_out, seed=0)
         comparisons[vname] = c
         stem = f"methods_{vname.replace('-', '_')}"
         c.table.save(out / stem)
@@ -65,7 +75,11 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         "methods_cost_accuracy", "Time per call against met share, means over the health "
         "states; the number in brackets is the mean direction error outside the set "
         "(0 for the direction-preserving methods)."))
-    cl = closed_loop_comparison(duration=duration, current=OCEAN_CURRENT)
+    if quick:  # both faults (100 s, 200 s), in the current, six methods
+        cl = closed_loop_comparison(QUICK_LOOP_METHODS, duration=210.0, current=OCEAN_CURRENT,
+                                    without_current=False)
+    else:
+        cl = closed_loop_comparison(current=OCEAN_CURRENT)
     cl.save(out / "methods_closed_loop")
     result.tables.append(TableOut("methods_closed_loop", cl))
     return result
