@@ -4,7 +4,7 @@ Runs :func:`auvctl.allocation.method_comparison.compare_methods` on the paper's 
 BlueROV2 Heavy (healthy, every single fault, T1 and T4 failed; 400 demands inside and 200
 outside the attainable set per health state, seed 0) and
 :func:`~auvctl.allocation.method_comparison.closed_loop_comparison` (the paper's Case 2,
-500 s, without and with a 0.2/0.1 m/s ocean current). Writes every row to
+500 s, without and with a 0.5/0.3 m/s ocean current). Writes every row to
 ``docs/benchmarks/allocation_methods.json`` and two tables to
 ``docs/benchmarks/allocation_methods.rst`` (which ``docs/allocation.rst`` includes): per
 vehicle and method the means over the health states (and the worst met share), and the

@@ -60,9 +60,10 @@ STATIC_METHODS: tuple[str, ...] = ("pinv", "pinv-scaled", "fast-qp", "rpi", "dir
 CLOSED_LOOP_METHODS: tuple[str, ...] = (*STATIC_METHODS, "sls-rate", "dynamic")
 #: Outside demands are drawn from this multiple of the attainable set (and not in it).
 OUTSIDE_SCALE = 1.6
-#: Ocean current of the closed-loop current scenario, NED [m/s]: 0.2 m/s from the south and
-#: 0.1 m/s from the west, about a third of the vehicle's 0.3 m/s speed limit.
-OCEAN_CURRENT = (0.2, 0.1, 0.0)
+#: Ocean current of the closed-loop current scenario, NED [m/s]: 0.58 m/s towards
+#: north-north-east, strong enough that the thrusters saturate for most of the run (a
+#: current of 0.2 m/s saturates none of them in Case 2, so every method tracks alike).
+OCEAN_CURRENT = (0.5, 0.3, 0.0)
 #: The paper's double fault (Case 2 after 200 s).
 PAPER_DOUBLE_FAULT = ("T1", "T4")
 
@@ -271,6 +272,7 @@ def closed_loop_comparison(
     Table
         One row per (scenario, method).
     """
+    from ..exceptions import SimulationError
     from ..scenario import load_scenario
     from . import make_allocator
 
@@ -292,7 +294,12 @@ def closed_loop_comparison(
         period = 1.0 / sc.options.control_rate
         for name in methods:
             opts = {"period": period} if name in ("sls-rate", "dynamic") else {}
-            res = sc.run(allocator=make_allocator(name, sc.vehicle, **opts))
+            try:
+                res = sc.run(allocator=make_allocator(name, sc.vehicle, **opts))
+            except SimulationError as exc:  # a run that diverges is a result too
+                table.add_row([label, name, None, None, None, None, None, None, None,
+                               f"diverged: {str(exc).split(';')[0]}"])
+                continue
             m = res.metrics()
             rms = float(np.linalg.norm(list(m["rms_error_m"].values())))
             jump = float(np.mean(np.sum(np.abs(np.diff(res.thrust_command, axis=0)), axis=1)))

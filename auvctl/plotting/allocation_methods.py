@@ -46,7 +46,8 @@ def met_share_plot(c: MethodComparison, ax: Axes | None = None, title: str = "")
     M = np.array([[c.met[(h, m)] for h in healths] for m in methods])
     with style():
         if ax is None:
-            _, ax = plt.subplots(figsize=(1.0 + 0.62 * len(healths), 0.9 + 0.33 * len(methods)),
+            _, ax = plt.subplots(figsize=(max(5.5, 1.0 + 0.62 * len(healths)),
+                                          0.9 + 0.33 * len(methods)),
                                  layout="constrained")
         im = ax.imshow(100 * M, cmap="viridis", vmin=0, vmax=100, aspect="auto")
         for i in range(len(methods)):

@@ -64,12 +64,18 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         result.tables.append(TableOut(stem, c.table))
         save_figure(met_share_plot(c, title=f"{vname}: share of the attainable set met "
                                    "exactly"), out / f"{stem}_met")
+        labels = list(c.n_inside)
+        methods = list(dict.fromkeys(m for _, m in c.met))
+        full = [m for m in methods if all(c.met[(h, m)] == 1.0 for h in labels)]
+        part = [m for m in methods if m not in full]
         result.figures.append(FigureOut(
             f"{stem}_met", f"{vname}: share of the attainable set (uniform samples) on which "
-            "each method meets the demand exactly, healthy, under every single fault and "
-            "with T1 and T4 failed. The optimisation-based methods meet all of it; the "
-            "pseudo-inverse family and PX4 lose the part where one thruster saturates "
-            "first; the fixed-point method's effort term never meets a demand exactly."))
+            f"each method meets the demand exactly, in {len(labels)} health states. Every "
+            f"sample met in every state: {', '.join(full) or 'none'}; part of the set "
+            f"missed: {', '.join(part) or 'none'} (the pseudo-inverse family and PX4 where "
+            "one thruster saturates first, the weighted QP where its regulariser trades "
+            "1e-4 N of residual, the fixed-point method everywhere through its effort "
+            "term)."))
     save_figure(cost_accuracy_plot(comparisons), out / "methods_cost_accuracy")
     result.figures.append(FigureOut(
         "methods_cost_accuracy", "Time per call against met share, means over the health "
