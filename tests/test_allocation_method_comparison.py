@@ -55,3 +55,19 @@ def test_cli_writes_tables_and_protects_them(tmp_path, capsys):
     assert "| T4 failed | rpi |" in capsys.readouterr().out
     assert main(args) == 2
     assert "already exists" in capsys.readouterr().err
+
+
+def test_allocate_lists_every_method(capsys):
+    import json
+
+    from auvctl.allocation import ALLOCATOR_NAMES, METHODS
+
+    assert main(["allocate", "--tau", "150", "0", "0", "0", "0", "60", "--failed", "4",
+                 "--method", "literature", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert [r["method"] for r in out["results"]] == list(ALLOCATOR_NAMES)
+    with pytest.raises(SystemExit):
+        main(["allocate", "--help"])
+    text = "".join(capsys.readouterr().out.split())  # argparse wraps lines (and at hyphens)
+    for name, entry in METHODS.items():
+        assert f"{name}:{''.join(entry.description.split())}" in text
