@@ -96,7 +96,7 @@ class DirectAllocator(Allocator):
     >>> from auvctl import load_vehicle
     >>> from auvctl.allocation import make_allocator
     >>> r = make_allocator("direct", load_vehicle("paper-auv")).allocate([300.0, 0, 0, 0, 0, 0])
-    >>> r.status, r.tau_achieved[0].round(3)
+    >>> r.status, round(float(r.tau_achieved[0]), 3)
     ('saturated', 158.465)
     """
 
