@@ -11,6 +11,12 @@ _OUT_DEFAULT = "out/simulate/<scenario name>"
 _FIGURES = ("path", "thrust", "error")
 
 
+def _allocator_names() -> tuple[str, ...]:
+    from ..allocation import ALLOCATOR_NAMES  # the registry only; no solver is imported
+
+    return ALLOCATOR_NAMES
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "simulate",
@@ -23,8 +29,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("scenario", help="built-in scenario name or path of a scenario TOML file")
     p.add_argument("--allocator", metavar="NAME", default=None,
-                   help="allocator to use instead of the scenario's: pinv, pinv-scaled, "
-                        "closed-form, qp, fast-qp")
+                   help="allocator to use instead of the scenario's: "
+                        + ", ".join(_allocator_names())
+                        + " (see auvctl allocate --help)")
     p.add_argument("--set", dest="overrides", metavar="KEY=VALUE", action="append",
                    default=[],
                    help="override a scenario value, e.g. --set controller.k_v=500, "
