@@ -287,7 +287,7 @@ def closed_loop_comparison(
         "thrust jump mean [N]", "us per call", "statuses"],
         caption=("Closed loop, the paper's Case 2 (T4 fails at 100 s, T1 at 200 s) without and "
                  "with an ocean current, per allocation method. Thrust jump: mean over "
-                 "control instants of sum_i |T_cmd,i(k+1) - T_cmd,i(k)|."),
+                 "control instants of sum_i abs(T_cmd,i(k+1) - T_cmd,i(k))."),
         name="allocation_methods_closed_loop")
     for label, overrides in scenarios:
         sc = load_scenario("paper-case2", overrides)
