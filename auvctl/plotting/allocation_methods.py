@@ -90,8 +90,8 @@ def cost_accuracy_plot(comparisons: dict[str, MethodComparison], fig: Figure | N
                 us = float(np.mean([c.us_per_call[(h, m)] for h in healths]))
                 met = 100 * float(np.mean([c.met[(h, m)] for h in healths]))
                 ang = float(np.mean([c.direction_error[(h, m)] for h in healths]))
-                ax.scatter(us, met, color=f"C{ALLOCATOR_NAMES.index(m) % 10}", s=40,
-                           edgecolor="k", linewidth=0.4, zorder=3)
+                colour = plt.get_cmap("tab20")(ALLOCATOR_NAMES.index(m) % 20)
+                ax.scatter(us, met, color=colour, s=40, edgecolor="k", linewidth=0.4, zorder=3)
                 pts.append((met, us, m, ang))
             # Labels staggered by rank so that methods with equal scores stay readable.
             for k, (met, us, m, ang) in enumerate(sorted(pts)):
