@@ -175,6 +175,8 @@ def test_sls_equals_pinv_inside_bounds():
         tau = 0.2 * tau  # small demands: the pseudo-inverse is within bounds
         tp = pinv.unsaturated(tau, h)
         if np.all(np.abs(tp) <= pinv.setup(h).ub):
+            # No bound active: both are the minimum-norm exact solution; 1e-7 N covers the
+            # 1e-10 relative band in which SLS's second phase holds the achieved force.
             np.testing.assert_allclose(sls.allocate(tau, h).thrust, tp, atol=1e-7)
 
 
@@ -212,11 +214,14 @@ def test_px4_desaturation_gain_hand_example():
 def test_px4_gives_up_yaw_first():
     px4, pinv = make_allocator("px4", PAPER), make_allocator("pinv", PAPER)
     small = [20.0, 5.0, 10.0, 0.0, 2.0, 3.0]  # within bounds: PX4 is the pseudo-inverse
+    # No thruster violates a bound, so every desaturation gain is exactly 0: round-off only.
     np.testing.assert_allclose(px4.allocate(small).thrust, pinv.allocate(small).thrust,
                                atol=1e-12)
     # 150 N surge with 60 N m yaw saturates T2 (rpi meets it, see docs): PX4 keeps surge
     # exactly and reduces yaw, its lowest priority.
     r = px4.allocate([150.0, 0, 0, 0, 0, 60.0])
+    # Shifts along the yaw column change only N (B P = I on the producible DOFs), so surge
+    # is kept to round-off (1e-9 N on 150 N).
     assert abs(r.tau_achieved[0] - 150.0) < 1e-9
     assert 0.0 < r.tau_achieved[5] < 60.0
 

@@ -60,9 +60,12 @@ def test_rate_limited_steps_stay_reachable_and_reach_the_demand():
     for _ in range(8):
         r = alloc.allocate(tau)
         lo, hi = lim.bounds(T_prev)
+        # The bounds are constraints of the solve and the result is clipped to them: only
+        # round-off (1e-9 N) can separate them.
         assert np.all(r.thrust >= lo - 1e-9) and np.all(r.thrust <= hi + 1e-9)
         T_prev = r.thrust
-    # After 0.8 s (16 rotor time constants) the rate limit no longer binds: SLS's answer.
+    # After 0.8 s (16 rotor time constants) the rate limit no longer binds: SLS's answer,
+    # to 1e-3 N (the last step's approach to the optimum decays by e^-2 per period).
     np.testing.assert_allclose(r.thrust, make_allocator("sls", PAPER).allocate(tau).thrust,
                                atol=1e-3)
     alloc.reset()
@@ -110,6 +113,7 @@ def test_dynamic_step_equals_the_closed_form_filter():
     alloc.reset(T_prev)
     tau = np.array([20.0, 10.0, 5.0, 0.0, 3.0, 4.0])
     Td = w2 * T_prev / (1 + w2)
+    # Exact solves on both sides; 1e-7 N covers SLS's 1e-10 relative equality band.
     np.testing.assert_allclose(alloc.allocate(tau).thrust, Td + P @ (tau - B @ Td), atol=1e-7)
     # A constant demand: the filter converges to the pseudo-inverse (its fixed point); the
     # null-space part decays as (w2 / (1 + w2))^k = 0.8^k, 3e-12 N after 120 steps.
