@@ -19,13 +19,9 @@ and under the paper's double fault (T1 and T4), and tabulates per method and hea
 
 The demands are independent draws, so methods with memory see a meaningless sequence:
 ``"sls-rate"`` and ``"dynamic"`` are compared in closed loop only
-(:func:`closed_loop_comparison`), and ``"fixed-point"`` starts each demand from the
-previous demand's thrust (its warm start) -- a harder start than in a control loop.
-
-:func:`closed_loop_comparison` runs the paper's Case 2 (T4 fails at 100 s, T1 at 200 s) and
-the same with an ocean current, once per method, and tabulates path-tracking error, energy,
-time at a thrust bound, how much the commanded thrust jumps between control instants, and the
-time per allocation.
+(:func:`auvctl.allocation_loop.closed_loop_comparison`, which needs the simulation and so
+lives after it in the data flow), and ``"fixed-point"`` starts each demand from the previous
+demand's thrust (its warm start) -- a harder start than in a control loop.
 
 References
 ----------
@@ -48,22 +44,15 @@ from ..vehicle import configuration_matrix
 from .attainable import attainable_set
 from .compare import compare_allocators
 
-__all__ = ["MethodComparison", "compare_methods", "closed_loop_comparison", "fault_sets",
-           "STATIC_METHODS", "CLOSED_LOOP_METHODS", "OUTSIDE_SCALE", "OCEAN_CURRENT",
-           "PAPER_DOUBLE_FAULT"]
+__all__ = ["MethodComparison", "compare_methods", "fault_sets", "STATIC_METHODS",
+           "OUTSIDE_SCALE", "PAPER_DOUBLE_FAULT"]
 
 #: Methods compared on independent demands: every method without memory ("closed-form"
 #: only on the paper's layout; "qp" is left out: it has the optimum of "fast-qp").
 STATIC_METHODS: tuple[str, ...] = ("pinv", "pinv-scaled", "fast-qp", "rpi", "direct",
                                    "lp-error", "lp-thrust", "sls", "mls", "fixed-point", "px4")
-#: Methods compared in closed loop (the static ones plus those with memory).
-CLOSED_LOOP_METHODS: tuple[str, ...] = (*STATIC_METHODS, "sls-rate", "dynamic")
 #: Outside demands are drawn from this multiple of the attainable set (and not in it).
 OUTSIDE_SCALE = 1.6
-#: Ocean current of the closed-loop current scenario, NED [m/s]: 0.58 m/s towards
-#: north-north-east, strong enough that the thrusters saturate for most of the run (a
-#: current of 0.2 m/s saturates none of them in Case 2, so every method tracks alike).
-OCEAN_CURRENT = (0.5, 0.3, 0.0)
 #: The paper's double fault (Case 2 after 200 s).
 PAPER_DOUBLE_FAULT = ("T1", "T4")
 
@@ -187,7 +176,7 @@ def compare_methods(
         if name in ("sls-rate", "dynamic"):
             raise InputError(f"method {name!r} keeps its previous thrust, so independent "
                              "demands mean nothing to it; compare it in closed loop "
-                             "(closed_loop_comparison)")
+                             "(auvctl.allocation_loop.closed_loop_comparison)")
     if n_inside < 2 or n_outside < 1:
         raise InputError(f"n_inside, n_outside: expected at least 2 and 1 demands, got "
                          f"{n_inside}, {n_outside}")
@@ -245,68 +234,3 @@ def compare_methods(
             result.direction_error[key] = float(ro["direction error mean [deg]"])
             result.power[key] = float(ri["power mean [W]"])
     return result
-
-
-def closed_loop_comparison(
-    methods: Sequence[str] = CLOSED_LOOP_METHODS,
-    *,
-    duration: float | None = None,
-    current: Sequence[float] = OCEAN_CURRENT,
-    without_current: bool = True,
-) -> Table:
-    """Case 2, and Case 2 in an ocean current, once per method (see the module docstring).
-
-    Parameters
-    ----------
-    methods : sequence of str
-        Allocation methods; the rate-limited ones get the scenario's control period.
-    duration : float, optional
-        Run length [s]; the scenario's 500 s if omitted (at least 210 s keeps both faults).
-    current : (3,) sequence of float
-        Ocean current of the second scenario, NED [m/s].
-    without_current : bool, default True
-        Also run Case 2 without a current.
-
-    Returns
-    -------
-    Table
-        One row per (scenario, method).
-    """
-    from ..exceptions import SimulationError
-    from ..scenario import load_scenario
-    from . import make_allocator
-
-    base = [] if duration is None else [f"duration={float(duration)!r}"]
-    cur = "[" + ", ".join(f"{float(c)!r}" for c in current) + "]"
-    scenarios = [("Case 2", base)] if without_current else []
-    scenarios.append((f"Case 2, current {list(map(float, current))} m/s NED",
-                      [*base, f"environment.current={cur}"]))
-    table = Table(columns=[
-        "scenario", "method", "max position error [m]", "rms position error [m]",
-        "final position error [m]", "energy [kJ]", "saturated time [s]",
-        "thrust jump mean [N]", "us per call", "statuses"],
-        caption=("Closed loop, the paper's Case 2 (T4 fails at 100 s, T1 at 200 s) without and "
-                 "with an ocean current, per allocation method. Thrust jump: mean over "
-                 "control instants of sum_i abs(T_cmd,i(k+1) - T_cmd,i(k))."),
-        name="allocation_methods_closed_loop")
-    for label, overrides in scenarios:
-        sc = load_scenario("paper-case2", overrides)
-        period = 1.0 / sc.options.control_rate
-        for name in methods:
-            opts = {"period": period} if name in ("sls-rate", "dynamic") else {}
-            try:
-                res = sc.run(allocator=make_allocator(name, sc.vehicle, **opts))
-            except SimulationError as exc:  # a run that diverges is a result too
-                table.add_row([label, name, None, None, None, None, None, None, None,
-                               f"diverged: {str(exc).split(';')[0]}"])
-                continue
-            m = res.metrics()
-            rms = float(np.linalg.norm(list(m["rms_error_m"].values())))
-            jump = float(np.mean(np.sum(np.abs(np.diff(res.thrust_command, axis=0)), axis=1)))
-            counts = ", ".join(f"{k} {v}" for k, v in
-                               sorted(m["allocation_status_counts"].items()))
-            table.add_row([label, name, m["max_position_error_norm_m"], rms,
-                           m["final_position_error_m"], m["energy_J"] / 1e3,
-                           m["saturated_time_s"], jump, float(np.mean(res.solve_time)) * 1e6,
-                           counts])
-    return table

@@ -46,11 +46,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..allocation.method_comparison import (
-        CLOSED_LOOP_METHODS,
-        closed_loop_comparison,
-        compare_methods,
-    )
+    from ..allocation.method_comparison import compare_methods
+    from ..allocation_loop import CLOSED_LOOP_METHODS, closed_loop_comparison
     from ..exceptions import InputError
     from ..params import load_vehicle
 
