@@ -1,4 +1,4 @@
-"""Benchmark of the allocators (issue 3, item 8): microseconds per call, side by side.
+"""Benchmark of the allocators: microseconds per call, side by side.
 
 Every allocator gets the same stream of demands, one ``allocate`` call per demand as in a
 control loop, in one run of this script. The stream is a smooth, slowly varying demand (sums
@@ -35,7 +35,7 @@ import daqp  # noqa: F401 - version below
 import numpy as np
 
 from auvctl import load_vehicle
-from auvctl.allocation import ALLOCATOR_NAMES, METHODS, make_allocator
+from auvctl.allocation import ALLOCATOR_NAMES, ALLOCATORS, make_allocator
 from auvctl.health import ThrusterHealth
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -88,7 +88,7 @@ def main() -> None:
         "T1, T4 failed": ThrusterHealth.from_failed(vehicle, ["T1", "T4"]),
     }
     allocators = {name: make_allocator(name, vehicle) for name in ALLOCATOR_NAMES
-                  if METHODS[name].family in ("paper", "qp")}
+                  if ALLOCATORS[name].family in ("paper", "qp")}
     for a in allocators.values():  # warm up (first cvxpy solve compiles the problem)
         a.allocate(taus[0])
     rows = []

@@ -60,14 +60,14 @@ def test_cli_writes_tables_and_protects_them(tmp_path, capsys):
 def test_allocate_lists_every_method(capsys):
     import json
 
-    from auvctl.allocation import ALLOCATOR_NAMES, METHODS
+    from auvctl.allocation import ALLOCATOR_NAMES, ALLOCATORS
 
     assert main(["allocate", "--tau", "150", "0", "0", "0", "0", "60", "--failed", "4",
-                 "--method", "literature", "--json"]) == 0
+                 "--method", "all", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert [r["method"] for r in out["results"]] == list(ALLOCATOR_NAMES)
     with pytest.raises(SystemExit):
         main(["allocate", "--help"])
     text = "".join(capsys.readouterr().out.split())  # argparse wraps lines (and at hyphens)
-    for name, entry in METHODS.items():
+    for name, entry in ALLOCATORS.items():
         assert f"{name}:{''.join(entry.description.split())}" in text

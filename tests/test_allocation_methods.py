@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from auvctl import load_vehicle
-from auvctl.allocation import ALLOCATOR_NAMES, METHODS, make_allocator
+from auvctl.allocation import ALLOCATOR_NAMES, ALLOCATORS, make_allocator
 from auvctl.allocation.attainable import attainable_set, range_basis
 from auvctl.allocation.direct import max_scaling
 from auvctl.allocation.px4 import desaturation_gain
@@ -229,7 +229,7 @@ def test_px4_gives_up_yaw_first():
 # -- registry and bad input ------------------------------------------------------------------
 def test_every_method_listed_and_built():
     for name in ALLOCATOR_NAMES:
-        assert METHODS[name].description
+        assert ALLOCATORS[name].description
         if name != "closed-form":
             assert make_allocator(name, ROV).method == name
 

@@ -3,39 +3,23 @@
 One interface (:class:`Allocator`, :meth:`Allocator.allocate` returning an
 :class:`AllocationResult`), one file per method:
 
-========================  ==================================================================
-name                      method
-========================  ==================================================================
-``"pinv"``                weighted pseudo-inverse (Eq. 18), faults by column removal, clipped
-``"pinv-scaled"``         the same, scaled uniformly so the force keeps its direction
-``"closed-form"``         the paper's closed forms (Eqs. 18, 21-23), paper layout only
-``"qp"``                  bounded least-squares QP in cvxpy (DPP, Clarabel), the reference
-``"fast-qp"``             the same QP with DAQP, set up once per health state
-``"rpi"``                 redistributed pseudo-inverse (cascaded generalised inverse)
-``"direct"``              direct allocation (Durham): the demand scaled into the set, by LP
-``"lp-error"``            ℓ1: smallest ℓ1 residual, then smallest total thrust (two LPs)
-``"lp-thrust"``           ℓ1: smallest total thrust, the demand's direction kept (two LPs)
-``"sls"``                 sequential least squares: error, then effort (BVLS + DAQP)
-``"mls"``                 minimal least squares: the same problem, one active-set phase
-``"fixed-point"``         Burken et al.'s fixed-point iteration on a weighted QP
-``"px4"``                 PX4's sequential desaturation of the pseudo-inverse
-``"sls-rate"``            SLS within per-period thrust-change bounds from the rotor model
-``"dynamic"``             Härkegård's dynamic allocation (penalty on the change), rate-limited
-========================  ==================================================================
+{allocator_table}
 
-:data:`METHODS` describes each; the options a method takes are its constructor's keyword
-arguments, and :func:`make_allocator` refuses others with an
-:class:`~auvctl.exceptions.InputError` naming the ones it accepts.
-
-Build one with :func:`make_allocator`. Heavy solver libraries (cvxpy) are imported only when
-their allocator is built.
+Build one with :func:`make_allocator`. The names, the factory and the lazy class exports all
+come from one registry, :data:`ALLOCATORS` (an :class:`AllocatorEntry` per name): adding an
+allocator is adding an entry. Heavy solver libraries (cvxpy) are imported only when their
+allocator is built.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import importlib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
+from ..exceptions import InputError
 from ..params import Vehicle
 from .base import (
     MET_TOL,
@@ -56,91 +40,134 @@ __all__ = [
     "ClosedFormAllocator",
     "QPAllocator",
     "FastQPAllocator",
+    "RedistributedPinvAllocator",
+    "DirectAllocator",
+    "L1Allocator",
+    "SequentialLSAllocator",
+    "MinimalLSAllocator",
+    "FixedPointAllocator",
+    "PX4Allocator",
+    "RateLimitedAllocator",
+    "DynamicAllocator",
     "ALLOCATOR_NAMES",
-    "METHODS",
-    "MethodEntry",
+    "ALLOCATORS",
+    "AllocatorEntry",
     "MET_TOL",
     "STATUSES",
     "make_allocator",
     "weighted_pinv",
 ]
 
+
 @dataclass(frozen=True)
-class MethodEntry:
-    """One allocation method of :func:`make_allocator`.
+class AllocatorEntry:
+    """How to build one named allocator.
 
     Attributes
     ----------
     module : str
-        Module of :mod:`auvctl.allocation` that holds the class.
+        Module of :mod:`auvctl.allocation` that defines the class, e.g. ``"qp"``; imported
+        only when the allocator is built (or the class is asked for).
     cls : str
-        Class name.
-    fixed : dict
-        Keyword arguments the name fixes (e.g. ``saturation="scale"``).
+        Class name in that module, an :class:`Allocator` subclass.
+    description : str
+        One line for documentation and command-line help.
+    options : Mapping[str, Any]
+        Constructor options this name fixes (e.g. ``{"saturation": "scale"}``); the caller's
+        options are added to them and may not override them.
     family : str
         ``"paper"`` (the paper's pseudo-inverse family), ``"qp"`` (the weighted QP) or
         ``"literature"`` (the standard methods compared in ``docs/allocation.rst``).
-    description : str
-        One line, for listings and ``--help``.
     """
 
     module: str
     cls: str
-    fixed: dict[str, Any]
-    family: str
     description: str
+    options: Mapping[str, Any] = field(default_factory=dict)
+    family: str = "paper"
 
-    def load(self) -> type:
-        """The allocator class (imported on first use)."""
-        import importlib
-
+    def load(self) -> type[Allocator]:
+        """Import the module and return the allocator class."""
         return getattr(importlib.import_module(f"{__name__}.{self.module}"), self.cls)
 
-    def options(self) -> tuple[str, ...]:
-        """Keyword options the method accepts (its constructor's, minus the fixed ones)."""
+    def accepted(self) -> tuple[str, ...]:
+        """Options a caller may give: the constructor's keyword-only ones, minus fixed ones."""
         import inspect
 
         sig = inspect.signature(self.load().__init__)
         return tuple(n for n, p in sig.parameters.items()
-                     if p.kind is p.KEYWORD_ONLY and n not in self.fixed)
+                     if p.kind is p.KEYWORD_ONLY and n not in self.options)
 
 
-#: Every method of :func:`make_allocator`, by name.
-METHODS: dict[str, MethodEntry] = {
-    "pinv": MethodEntry("pinv", "PseudoInverseAllocator", {"saturation": "clip"}, "paper",
-                        "weighted pseudo-inverse (Eq. 18), faults by column removal, clipped"),
-    "pinv-scaled": MethodEntry("pinv", "PseudoInverseAllocator", {"saturation": "scale"},
-                               "paper", "the pseudo-inverse scaled uniformly into the bounds"),
-    "closed-form": MethodEntry("closed_form", "ClosedFormAllocator", {}, "paper",
-                               "the paper's closed forms (Eqs. 18, 21-23), paper layout only"),
-    "qp": MethodEntry("qp", "QPAllocator", {}, "qp",
-                      "bounded weighted least-squares QP in cvxpy/Clarabel (the reference)"),
-    "fast-qp": MethodEntry("fast_qp", "FastQPAllocator", {}, "qp",
-                           "the same weighted QP solved by DAQP"),
-    "rpi": MethodEntry("redistributed", "RedistributedPinvAllocator", {}, "literature",
-                       "redistributed pseudo-inverse: saturate, remove, re-solve"),
-    "direct": MethodEntry("direct", "DirectAllocator", {}, "literature",
-                          "direct allocation (Durham): largest scaling of the demand, by LP"),
-    "lp-error": MethodEntry("l1", "L1Allocator", {"objective": "error"}, "literature",
-                            "l1: smallest l1 residual, then smallest total thrust (LP)"),
-    "lp-thrust": MethodEntry("l1", "L1Allocator", {"objective": "thrust"}, "literature",
-                             "l1: smallest total thrust, direction kept outside the set (LP)"),
-    "sls": MethodEntry("sequential", "SequentialLSAllocator", {}, "literature",
-                       "sequential least squares: error first, then effort (BVLS + DAQP)"),
-    "mls": MethodEntry("mls", "MinimalLSAllocator", {}, "literature",
-                       "minimal least squares: the SLS problem in one active-set phase"),
-    "fixed-point": MethodEntry("fixed_point", "FixedPointAllocator", {}, "literature",
-                               "fixed-point iteration (Burken et al.), 100 iterations at most"),
-    "px4": MethodEntry("px4", "PX4Allocator", {}, "literature",
-                       "PX4 autopilot's sequential desaturation of the pseudo-inverse"),
-    "sls-rate": MethodEntry("rate_limits", "RateLimitedAllocator", {}, "literature",
-                            "SLS within the rotor's per-period thrust-change bounds"),
-    "dynamic": MethodEntry("dynamic", "DynamicAllocator", {}, "literature",
-                           "dynamic allocation (Härkegård): penalty on the thrust change"),
-}
+#: Every allocator :func:`make_allocator` builds, by name (the table of this module).
+ALLOCATORS: Mapping[str, AllocatorEntry] = MappingProxyType({
+    "pinv": AllocatorEntry(
+        "pinv", "PseudoInverseAllocator",
+        "weighted pseudo-inverse (Eq. 18), faults by column removal, clipped",
+        MappingProxyType({"saturation": "clip"})),
+    "pinv-scaled": AllocatorEntry(
+        "pinv", "PseudoInverseAllocator",
+        "the same, scaled uniformly so the force keeps its direction",
+        MappingProxyType({"saturation": "scale"})),
+    "closed-form": AllocatorEntry(
+        "closed_form", "ClosedFormAllocator",
+        "the paper's closed forms (Eqs. 18, 21-23), paper layout only"),
+    "qp": AllocatorEntry(
+        "qp", "QPAllocator",
+        "bounded least-squares QP in cvxpy (DPP, Clarabel), the reference", family="qp"),
+    "fast-qp": AllocatorEntry(
+        "fast_qp", "FastQPAllocator",
+        "the same QP with DAQP, set up once per health state", family="qp"),
+    "rpi": AllocatorEntry(
+        "redistributed", "RedistributedPinvAllocator",
+        "redistributed pseudo-inverse: saturate, remove, re-solve", family="literature"),
+    "direct": AllocatorEntry(
+        "direct", "DirectAllocator",
+        "direct allocation (Durham): largest scaling of the demand, by LP",
+        family="literature"),
+    "lp-error": AllocatorEntry(
+        "l1", "L1Allocator", "l1: smallest l1 residual, then smallest total thrust (LP)",
+        MappingProxyType({"objective": "error"}), family="literature"),
+    "lp-thrust": AllocatorEntry(
+        "l1", "L1Allocator", "l1: smallest total thrust, direction kept outside the set (LP)",
+        MappingProxyType({"objective": "thrust"}), family="literature"),
+    "sls": AllocatorEntry(
+        "sequential", "SequentialLSAllocator",
+        "sequential least squares: error first, then effort (BVLS + DAQP)",
+        family="literature"),
+    "mls": AllocatorEntry(
+        "mls", "MinimalLSAllocator",
+        "minimal least squares: the SLS problem in one active-set phase",
+        family="literature"),
+    "fixed-point": AllocatorEntry(
+        "fixed_point", "FixedPointAllocator",
+        "fixed-point iteration (Burken et al.), 100 iterations at most", family="literature"),
+    "px4": AllocatorEntry(
+        "px4", "PX4Allocator", "PX4 autopilot's sequential desaturation of the pseudo-inverse",
+        family="literature"),
+    "sls-rate": AllocatorEntry(
+        "rate_limits", "RateLimitedAllocator",
+        "SLS within the rotor's per-period thrust-change bounds", family="literature"),
+    "dynamic": AllocatorEntry(
+        "dynamic", "DynamicAllocator",
+        "dynamic allocation (Härkegård): penalty on the thrust change", family="literature"),
+})
 
-#: Names accepted by :func:`make_allocator`.
-ALLOCATOR_NAMES: tuple[str, ...] = tuple(METHODS)
+#: Names accepted by :func:`make_allocator`, in the order of :data:`ALLOCATORS`.
+ALLOCATOR_NAMES: tuple[str, ...] = tuple(ALLOCATORS)
+
+# Classes exported lazily (their modules import solver libraries), from the registry.
+_LAZY_CLASSES = {e.cls: e for e in ALLOCATORS.values()}
+
+
+def _table() -> str:
+    rule = "=" * 24 + "  " + "=" * 66
+    rows = [f"{'``' + repr(name).replace(chr(39), chr(34)) + '``':<24}  {e.description}"
+            for name, e in ALLOCATORS.items()]
+    return "\n".join([rule, f"{'name':<24}  method", rule, *rows, rule])
+
+
+__doc__ = (__doc__ or "").replace("{allocator_table}", _table())
 
 
 def make_allocator(name: str, vehicle: Vehicle, **options: Any) -> Allocator:
@@ -149,8 +176,7 @@ def make_allocator(name: str, vehicle: Vehicle, **options: Any) -> Allocator:
     Parameters
     ----------
     name : str
-        The method, one of :data:`ALLOCATOR_NAMES` (see the table in
-        :mod:`auvctl.allocation`).
+        One of :data:`ALLOCATOR_NAMES` (see the table in :mod:`auvctl.allocation`).
     vehicle : Vehicle
         The vehicle whose thrusters to allocate.
     **options
@@ -164,35 +190,22 @@ def make_allocator(name: str, vehicle: Vehicle, **options: Any) -> Allocator:
     Raises
     ------
     InputError
-        If ``name`` is not one of :data:`ALLOCATOR_NAMES`, or the method does not take one
-        of the ``options`` (the message lists those it takes).
+        If ``name`` is not one of :data:`ALLOCATOR_NAMES`, an option contradicts one the
+        name fixes, or the method does not take an option (the message lists those it
+        takes).
     ParameterError
         From ``"closed-form"`` if the vehicle does not have the paper's layout.
     """
-    from ..exceptions import InputError
-
-    if name == "pinv":
-        return PseudoInverseAllocator(vehicle, saturation="clip", **options)
-    if name == "pinv-scaled":
-        return PseudoInverseAllocator(vehicle, saturation="scale", **options)
-    if name == "closed-form":
-        from .closed_form import ClosedFormAllocator
-
-        return ClosedFormAllocator(vehicle, **options)
-    if name == "qp":
-        from .qp import QPAllocator
-
-        return QPAllocator(vehicle, **options)
-    if name == "fast-qp":
-        from .fast_qp import FastQPAllocator
-
-        return FastQPAllocator(vehicle, **options)
-    entry = METHODS.get(name)
+    entry = ALLOCATORS.get(name)
     if entry is None:
         raise InputError(
             f"unknown allocator {name!r}; expected one of {', '.join(ALLOCATOR_NAMES)}"
         )
-    accepted = entry.options()
+    fixed = set(entry.options) & set(options)
+    if fixed:
+        raise InputError(f"allocator {name!r} fixes option(s) {', '.join(sorted(fixed))}; "
+                         "expected them not to be given")
+    accepted = entry.accepted()
     refused = [k for k in options if k not in accepted]
     if refused:
         raise InputError(
@@ -200,21 +213,12 @@ def make_allocator(name: str, vehicle: Vehicle, **options: Any) -> Allocator:
             f"{', '.join(map(repr, refused))}; it accepts "
             f"{', '.join(map(repr, accepted)) if accepted else 'no options'}"
         )
-    return entry.load()(vehicle, **entry.fixed, **options)
+    return entry.load()(vehicle, **entry.options, **options)
 
 
 def __getattr__(name: str) -> Any:
     # Lazy exports, so that importing auvctl.allocation does not import cvxpy.
-    if name == "ClosedFormAllocator":
-        from .closed_form import ClosedFormAllocator
-
-        return ClosedFormAllocator
-    if name == "QPAllocator":
-        from .qp import QPAllocator
-
-        return QPAllocator
-    if name == "FastQPAllocator":
-        from .fast_qp import FastQPAllocator
-
-        return FastQPAllocator
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    entry = _LAZY_CLASSES.get(name)
+    if entry is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return entry.load()
