@@ -1,14 +1,14 @@
 """Rate limits from the rotor model, rate-limited and dynamic allocation, in closed loop.
 
-Independent references: the simulation's exact held-voltage rotor solution
-(:func:`auvctl.simulation.rotor_speed_zoh`, a closed form, not the RK4 table under test) and
-the closed-form equality-constrained least-squares solution of Härkegård's dynamic problem.
+Independent references: the rotor equation integrated by :func:`scipy.integrate.solve_ivp`
+(DOP853 at rtol 1e-12) on :func:`auvctl.thruster.thruster_rhs` -- not the closed form the
+rate limits use -- and the closed-form equality-constrained least-squares solution of
+Härkegård's dynamic problem.
 """
-
-import math
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
 from auvctl import load_vehicle
 from auvctl.allocation import make_allocator
@@ -17,7 +17,7 @@ from auvctl.allocation.rate_limits import ThrustRateLimits
 from auvctl.exceptions import InputError
 from auvctl.health import ThrusterHealth
 from auvctl.scenario import load_scenario
-from auvctl.simulation import rotor_speed_zoh
+from auvctl.thruster import thruster_rhs
 
 PAPER = load_vehicle("paper-auv")
 
@@ -25,14 +25,11 @@ PAPER = load_vehicle("paper-auv")
 def exact_reachable(T_prev, V, period, vehicle=PAPER):
     """Thrust after ``period`` under held ``V`` from the steady speed of ``T_prev`` [N]."""
     p = vehicle.thruster_params
-    m = vehicle.n_thrusters
-    Km, Jp, Ra, Qnn, Tnn = (np.full(m, float(np.mean(x))) for x in
-                            (p.Km, p.Jp, p.Ra, p.Qnn, p.Tnn))
-    a = Km / (2 * math.pi * Jp * Ra)
-    b = Km**2 / (Jp * Ra)
-    c = Qnn / (2 * math.pi * Jp)
+    Tnn = float(np.mean(p.Tnn))
     n0 = np.sign(T_prev) * np.sqrt(np.abs(T_prev) / Tnn)
-    n = rotor_speed_zoh(n0, V, [period], a, b, c)[:, 0]
+    sol = solve_ivp(lambda t, n: thruster_rhs(t, n, V, p), (0.0, period), n0,
+                    method="DOP853", rtol=1e-12, atol=1e-12)
+    n = sol.y[:, -1]
     return Tnn * np.abs(n) * n
 
 
@@ -44,12 +41,11 @@ def test_rate_bounds_match_the_exact_rotor_solution(period):
     for _ in range(5):
         T_prev = rng.uniform(-79, 79, 6)
         lo, hi = lim.bounds(T_prev)
-        # RK4 table + linear interpolation vs the closed form: within 2e-3 N (the module's
-        # stated accuracy; the grid step is 0.5 % of the speed range).
+        # Closed form vs DOP853 at 1e-12: agree to 1e-8 N on thrusts of up to 79 N.
         np.testing.assert_allclose(lo, exact_reachable(T_prev, np.full(6, -24.0), period),
-                                   atol=2e-3)
+                                   atol=1e-8)
         np.testing.assert_allclose(hi, exact_reachable(T_prev, np.full(6, 24.0), period),
-                                   atol=2e-3)
+                                   atol=1e-8)
 
 
 def test_rate_limited_steps_stay_reachable_and_reach_the_demand():
@@ -71,8 +67,9 @@ def test_rate_limited_steps_stay_reachable_and_reach_the_demand():
     alloc.reset()
     assert np.all(alloc.previous == 0.0)
     first = alloc.allocate(tau)
-    # From rest one period at +24 V reaches the exact rotor solution's thrust on T1.
-    assert abs(first.thrust[0] - exact_reachable(np.zeros(6), np.full(6, 24.0), 0.1)[0]) < 2e-3
+    # From rest one period at +24 V reaches the integrated rotor's thrust on T1: measured
+    # 2e-8 N (the SLS solve holds its bounds to within its 1e-10 relative band); 1e-6 N.
+    assert abs(first.thrust[0] - exact_reachable(np.zeros(6), np.full(6, 24.0), 0.1)[0]) < 1e-6
 
 
 def test_unreachable_previous_thrust_is_a_reported_fallback():

@@ -8,12 +8,10 @@ those under ``V = +V_cap`` and ``V = -V_cap``; they give the reachable speeds
 ``[n_lo(n0), n_hi(n0)]`` and thrusts ``[T_lo, T_hi] = e Tnn |n| n``. So the rate bounds are
 derived from the same model the simulation integrates, not chosen by hand.
 
-:class:`ThrustRateLimits` computes ``n_lo`` and ``n_hi`` once per health state on a grid of
-401 start speeds over ``[-n_max, n_max]`` by integrating :func:`auvctl.thruster.thruster_rhs`
-with the classical Runge-Kutta method (100 steps per period; the rotor time constant is
-about 0.05 s, so the step is 0.02 time constants and the integration error is below 1e-9
-rps), and interpolates linearly per call (a few microseconds). The interpolation error is
-below 2e-3 N on the paper's thruster at 10 Hz (tested against a direct integration).
+:class:`ThrustRateLimits` evaluates both per call with the exact held-voltage solution of
+the rotor equation (:func:`auvctl.thruster.rotor_speed_zoh`, the same closed form the
+simulation integrates the rotors with; tested against :func:`scipy.integrate.solve_ivp` on
+:func:`auvctl.thruster.thruster_rhs`), for the nominal rotor of each working thruster.
 
 :class:`RateLimitedAllocator` (method ``"sls-rate"``) is sequential least squares
 (:mod:`auvctl.allocation.sequential`) with the bounds ``[max(lb, T_lo), min(ub, T_hi)]``. It
@@ -44,56 +42,14 @@ from numpy.typing import ArrayLike, NDArray
 from ..exceptions import InputError
 from ..health import ThrusterHealth
 from ..params import Vehicle
-from ..thruster import thruster_rhs
+from ..thruster import per_thruster, rotor_coefficients, rotor_speed_zoh
 from .base import AllocationSetup
 from .sequential import SequentialLSAllocator
 
-__all__ = ["ThrustRateLimits", "RateLimitedAllocator", "DEFAULT_PERIOD", "reachable_speeds"]
+__all__ = ["ThrustRateLimits", "RateLimitedAllocator", "DEFAULT_PERIOD"]
 
 #: Control period [s] assumed when none is given: the paper's 10 Hz control rate.
 DEFAULT_PERIOD = 0.1
-#: Grid points of start speed, and RK4 steps per period, of the rate-limit table.
-GRID_POINTS = 401
-RK4_STEPS = 100
-
-
-def reachable_speeds(
-    n0: NDArray[np.float64], V_cap: NDArray[np.float64], period: float, p,
-    steps: int = RK4_STEPS,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Rotor speeds after ``period`` under ``-V_cap`` and ``+V_cap`` from ``n0`` [rps].
-
-    Parameters
-    ----------
-    n0 : (k, m) ndarray
-        Start speeds [rps], one column per thruster.
-    V_cap : (m,) ndarray
-        Voltage limit per thruster [V].
-    period : float
-        Control period [s].
-    p : ThrusterParams
-        Thruster parameters.
-    steps : int, default 100
-        RK4 steps.
-
-    Returns
-    -------
-    n_lo, n_hi : (k, m) ndarray
-        Speeds [rps].
-    """
-    dt = period / steps
-
-    def run(V: NDArray[np.float64]) -> NDArray[np.float64]:
-        n = np.array(n0, dtype=float)
-        for _ in range(steps):
-            k1 = thruster_rhs(0.0, n, V, p)
-            k2 = thruster_rhs(0.0, n + 0.5 * dt * k1, V, p)
-            k3 = thruster_rhs(0.0, n + 0.5 * dt * k2, V, p)
-            k4 = thruster_rhs(0.0, n + dt * k3, V, p)
-            n = n + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-        return n
-
-    return run(-V_cap), run(V_cap)
 
 
 class ThrustRateLimits:
@@ -111,16 +67,11 @@ class ThrustRateLimits:
     def __init__(self, vehicle: Vehicle, health: ThrusterHealth, period: float) -> None:
         p = vehicle.thruster_params
         m = vehicle.n_thrusters
-        V_max = np.broadcast_to(np.asarray(p.V_max, float), (m,))
-        self.V_cap = np.minimum(health.V_limit, V_max)
+        self.coefficients = rotor_coefficients(p, m)
+        self.V_cap = np.minimum(health.V_limit, per_thruster(p.V_max, m))
         self.e = np.where(health.working, health.effectiveness, 1.0)
-        self.Tnn = np.broadcast_to(np.asarray(p.Tnn, float), (m,))
-        from ..thruster import steady_speed
-
-        n_max = steady_speed(V_max, p) * np.ones(m)
-        self.grid = np.linspace(-1.0, 1.0, GRID_POINTS)[:, None] * n_max[None, :]
-        self.n_lo, self.n_hi = reachable_speeds(self.grid, self.V_cap, period, p)
-        self.period = period
+        self.Tnn = per_thruster(p.Tnn, m)
+        self.period = float(period)
 
     def bounds(self, T_prev: NDArray[np.float64]) -> tuple[NDArray[np.float64],
                                                            NDArray[np.float64]]:
@@ -136,12 +87,12 @@ class ThrustRateLimits:
         T_lo, T_hi : (m,) ndarray
             [N].
         """
-        x = T_prev / (self.e * self.Tnn)
-        n0 = np.sign(x) * np.sqrt(np.abs(x))
-        m = n0.size
-        lo = np.array([np.interp(n0[i], self.grid[:, i], self.n_lo[:, i]) for i in range(m)])
-        hi = np.array([np.interp(n0[i], self.grid[:, i], self.n_hi[:, i]) for i in range(m)])
         k = self.e * self.Tnn
+        x = T_prev / k
+        n0 = np.sign(x) * np.sqrt(np.abs(x))
+        t = [self.period]
+        lo = rotor_speed_zoh(n0, -self.V_cap, t, *self.coefficients)[:, 0]
+        hi = rotor_speed_zoh(n0, self.V_cap, t, *self.coefficients)[:, 0]
         return k * np.abs(lo) * lo, k * np.abs(hi) * hi
 
 
