@@ -209,9 +209,8 @@ def make_allocator(name: str, vehicle: Vehicle, **options: Any) -> Allocator:
     refused = [k for k in options if k not in accepted]
     if refused:
         raise InputError(
-            f"allocator {name!r} does not support the option{'s' if len(refused) > 1 else ''} "
-            f"{', '.join(map(repr, refused))}; it accepts "
-            f"{', '.join(map(repr, accepted)) if accepted else 'no options'}"
+            f"an option is not accepted by {name!r}: {', '.join(map(repr, refused))}; it "
+            f"accepts {', '.join(map(repr, accepted)) if accepted else 'no options'}"
         )
     return entry.load()(vehicle, **entry.options, **options)
 
