@@ -4,6 +4,7 @@ import json
 
 import pytest
 
+from auvctl.allocation import ALLOCATOR_NAMES
 from auvctl.cli import main
 
 
@@ -15,11 +16,18 @@ def run_json(capsys, args):
 def test_allocate_all_methods_json(capsys):
     out = run_json(capsys, ["allocate", "--tau", "100", "20", "10", "0", "5", "30",
                             "--failed", "4", "--json"])
-    assert [r["method"] for r in out["results"]] == ["pinv", "pinv-scaled", "closed-form",
-                                                     "qp", "fast-qp"]
+    assert [r["method"] for r in out["results"]] == list(ALLOCATOR_NAMES)
+    # Not exact by design: the fixed-point method's effort term, and the rate-limited
+    # methods, whose rotors start from rest and reach only part of the thrust in one period.
+    inexact = {"fixed-point", "sls-rate", "dynamic"}
     for r in out["results"]:
-        assert r["status"] == "ok" and r["thrust_N"][3] == 0.0
-        # T4 failed, demand attainable: every method meets it (residual round-off only).
+        assert r["thrust_N"][3] == 0.0
+        if r["method"] in inexact:
+            assert r["status"] == "saturated"
+            continue
+        assert r["status"] == "ok"
+        # T4 failed, demand attainable: every method meets it (residual round-off only; the
+        # LP methods to HiGHS's 1e-7 feasibility tolerance).
         assert max(abs(x) for x in r["residual_N_Nm"]) < 1e-6
 
 

@@ -40,6 +40,15 @@ __all__ = [
     "ClosedFormAllocator",
     "QPAllocator",
     "FastQPAllocator",
+    "RedistributedPinvAllocator",
+    "DirectAllocator",
+    "L1Allocator",
+    "SequentialLSAllocator",
+    "MinimalLSAllocator",
+    "FixedPointAllocator",
+    "PX4Allocator",
+    "RateLimitedAllocator",
+    "DynamicAllocator",
     "ALLOCATOR_NAMES",
     "ALLOCATORS",
     "AllocatorEntry",
@@ -66,16 +75,28 @@ class AllocatorEntry:
     options : Mapping[str, Any]
         Constructor options this name fixes (e.g. ``{"saturation": "scale"}``); the caller's
         options are added to them and may not override them.
+    family : str
+        ``"paper"`` (the paper's pseudo-inverse family), ``"qp"`` (the weighted QP) or
+        ``"literature"`` (the standard methods compared in ``docs/allocation.rst``).
     """
 
     module: str
     cls: str
     description: str
     options: Mapping[str, Any] = field(default_factory=dict)
+    family: str = "paper"
 
     def load(self) -> type[Allocator]:
         """Import the module and return the allocator class."""
         return getattr(importlib.import_module(f"{__name__}.{self.module}"), self.cls)
+
+    def accepted(self) -> tuple[str, ...]:
+        """Options a caller may give: the constructor's keyword-only ones, minus fixed ones."""
+        import inspect
+
+        sig = inspect.signature(self.load().__init__)
+        return tuple(n for n, p in sig.parameters.items()
+                     if p.kind is p.KEYWORD_ONLY and n not in self.options)
 
 
 #: Every allocator :func:`make_allocator` builds, by name (the table of this module).
@@ -93,10 +114,43 @@ ALLOCATORS: Mapping[str, AllocatorEntry] = MappingProxyType({
         "the paper's closed forms (Eqs. 18, 21-23), paper layout only"),
     "qp": AllocatorEntry(
         "qp", "QPAllocator",
-        "bounded least-squares QP in cvxpy (DPP, Clarabel), the reference"),
+        "bounded least-squares QP in cvxpy (DPP, Clarabel), the reference", family="qp"),
     "fast-qp": AllocatorEntry(
         "fast_qp", "FastQPAllocator",
-        "the same QP with DAQP, set up once per health state"),
+        "the same QP with DAQP, set up once per health state", family="qp"),
+    "rpi": AllocatorEntry(
+        "redistributed", "RedistributedPinvAllocator",
+        "redistributed pseudo-inverse: saturate, remove, re-solve", family="literature"),
+    "direct": AllocatorEntry(
+        "direct", "DirectAllocator",
+        "direct allocation (Durham): largest scaling of the demand, by LP",
+        family="literature"),
+    "lp-error": AllocatorEntry(
+        "l1", "L1Allocator", "l1: smallest l1 residual, then smallest total thrust (LP)",
+        MappingProxyType({"objective": "error"}), family="literature"),
+    "lp-thrust": AllocatorEntry(
+        "l1", "L1Allocator", "l1: smallest total thrust, direction kept outside the set (LP)",
+        MappingProxyType({"objective": "thrust"}), family="literature"),
+    "sls": AllocatorEntry(
+        "sequential", "SequentialLSAllocator",
+        "sequential least squares: error first, then effort (BVLS + DAQP)",
+        family="literature"),
+    "mls": AllocatorEntry(
+        "mls", "MinimalLSAllocator",
+        "minimal least squares: the SLS problem in one active-set phase",
+        family="literature"),
+    "fixed-point": AllocatorEntry(
+        "fixed_point", "FixedPointAllocator",
+        "fixed-point iteration (Burken et al.), 100 iterations at most", family="literature"),
+    "px4": AllocatorEntry(
+        "px4", "PX4Allocator", "PX4 autopilot's sequential desaturation of the pseudo-inverse",
+        family="literature"),
+    "sls-rate": AllocatorEntry(
+        "rate_limits", "RateLimitedAllocator",
+        "SLS within the rotor's per-period thrust-change bounds", family="literature"),
+    "dynamic": AllocatorEntry(
+        "dynamic", "DynamicAllocator",
+        "dynamic allocation (Härkegård): penalty on the thrust change", family="literature"),
 })
 
 #: Names accepted by :func:`make_allocator`, in the order of :data:`ALLOCATORS`.
@@ -136,8 +190,9 @@ def make_allocator(name: str, vehicle: Vehicle, **options: Any) -> Allocator:
     Raises
     ------
     InputError
-        If ``name`` is not one of :data:`ALLOCATOR_NAMES`, or an option contradicts one the
-        name fixes.
+        If ``name`` is not one of :data:`ALLOCATOR_NAMES`, an option contradicts one the
+        name fixes, or the method does not take an option (the message lists those it
+        takes).
     ParameterError
         From ``"closed-form"`` if the vehicle does not have the paper's layout.
     """
@@ -150,6 +205,13 @@ def make_allocator(name: str, vehicle: Vehicle, **options: Any) -> Allocator:
     if fixed:
         raise InputError(f"allocator {name!r} fixes option(s) {', '.join(sorted(fixed))}; "
                          "expected them not to be given")
+    accepted = entry.accepted()
+    refused = [k for k in options if k not in accepted]
+    if refused:
+        raise InputError(
+            f"an option is not accepted by {name!r}: {', '.join(map(repr, refused))}; it "
+            f"accepts {', '.join(map(repr, accepted)) if accepted else 'no options'}"
+        )
     return entry.load()(vehicle, **entry.options, **options)
 
 
