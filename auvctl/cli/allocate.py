@@ -64,11 +64,13 @@ def _timed(alloc, tau, health, repeat: int):
     import statistics
     import time
 
+    alloc.reset()
     t0 = time.perf_counter()
     result = alloc.allocate(tau, health)
     first = time.perf_counter() - t0
     times = []
     for _ in range(repeat):
+        alloc.reset()  # a method with memory (rate limits) times the same first step
         t0 = time.perf_counter()
         alloc.allocate(tau, health)
         times.append(time.perf_counter() - t0)

@@ -111,10 +111,12 @@ def allocation_matrix(vehicle: Vehicle, health: ThrusterHealth,
         alloc = PseudoInverseAllocator(vehicle)
         return np.column_stack([alloc.unsaturated(e, health) for e in np.eye(6)])
     tau0 = np.zeros(6) if tau0 is None else np.asarray(tau0, dtype=float)
-    allocator.reset()  # an allocator with memory starts from a clean state
-    cols = [(allocator.allocate(tau0 + e, health).thrust
-             - allocator.allocate(tau0 - e, health).thrust) / 2.0 for e in np.eye(6)]
-    return np.column_stack(cols)
+
+    def thrust(tau):
+        allocator.reset()  # an allocator with memory answers each demand from a clean state
+        return allocator.allocate(tau, health).thrust
+
+    return np.column_stack([(thrust(tau0 + e) - thrust(tau0 - e)) / 2.0 for e in np.eye(6)])
 
 
 def _jacobian(f, x0: NDArray[np.float64], h: float = 1e-6) -> NDArray[np.float64]:
@@ -485,7 +487,11 @@ def linearize_loop(
     P = allocation_matrix(vehicle, health, allocator, op.tau)
     working = np.flatnonzero(health.working)
     B_w = model.B[:, working]
-    T0 = P @ op.tau if allocator is None else allocator.allocate(op.tau, health).thrust
+    if allocator is None:
+        T0 = P @ op.tau
+    else:
+        allocator.reset()
+        T0 = allocator.allocate(op.tau, health).thrust
     miss = model.B @ T0 - op.tau
     if np.abs(miss).max() > 1e-6 * max(1.0, np.abs(op.tau).max()):
         raise InputError(
