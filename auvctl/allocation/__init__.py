@@ -11,6 +11,7 @@ name                      method
 ``"closed-form"``         the paper's closed forms (Eqs. 18, 21-23), paper layout only
 ``"qp"``                  bounded least-squares QP in cvxpy (DPP, Clarabel), the reference
 ``"fast-qp"``             the same QP with DAQP, set up once per health state
+``"prioritized-qp"``      lexicographic: DOF priority levels, a DAQP solve per level
 ========================  ==================================================================
 
 Build one with :func:`make_allocator`. Heavy solver libraries (cvxpy) are imported only when
@@ -41,6 +42,7 @@ __all__ = [
     "ClosedFormAllocator",
     "QPAllocator",
     "FastQPAllocator",
+    "PrioritizedAllocator",
     "ALLOCATOR_NAMES",
     "MET_TOL",
     "STATUSES",
@@ -49,7 +51,8 @@ __all__ = [
 ]
 
 #: Names accepted by :func:`make_allocator`.
-ALLOCATOR_NAMES: tuple[str, ...] = ("pinv", "pinv-scaled", "closed-form", "qp", "fast-qp")
+ALLOCATOR_NAMES: tuple[str, ...] = ("pinv", "pinv-scaled", "closed-form", "qp", "fast-qp",
+                                    "prioritized-qp")
 
 
 def make_allocator(name: str, vehicle: Vehicle, **options: Any) -> Allocator:
@@ -57,7 +60,7 @@ def make_allocator(name: str, vehicle: Vehicle, **options: Any) -> Allocator:
 
     Parameters
     ----------
-    name : {"pinv", "pinv-scaled", "closed-form", "qp", "fast-qp"}
+    name : {"pinv", "pinv-scaled", "closed-form", "qp", "fast-qp", "prioritized-qp"}
         The method (see the table in :mod:`auvctl.allocation`).
     vehicle : Vehicle
         The vehicle whose thrusters to allocate.
@@ -94,6 +97,10 @@ def make_allocator(name: str, vehicle: Vehicle, **options: Any) -> Allocator:
         from .fast_qp import FastQPAllocator
 
         return FastQPAllocator(vehicle, **options)
+    if name == "prioritized-qp":
+        from .prioritized import PrioritizedAllocator
+
+        return PrioritizedAllocator(vehicle, **options)
     raise InputError(
         f"unknown allocator {name!r}; expected one of {', '.join(ALLOCATOR_NAMES)}"
     )
@@ -113,4 +120,8 @@ def __getattr__(name: str) -> Any:
         from .fast_qp import FastQPAllocator
 
         return FastQPAllocator
+    if name == "PrioritizedAllocator":
+        from .prioritized import PrioritizedAllocator
+
+        return PrioritizedAllocator
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

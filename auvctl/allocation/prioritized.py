@@ -1,0 +1,321 @@
+"""Prioritised (lexicographic) allocation: DOFs in priority levels, solved level by level.
+
+The DOFs are split into priority levels ``L_1, ..., L_p`` (every DOF in exactly one level;
+default :data:`DEFAULT_LEVELS`: depth, roll and pitch first, then horizontal position, then
+heading). With ``r_j = w_tau,j (B T - tau)_j`` the weighted residual, the allocation solves,
+for ``i = 1..p`` in turn,
+
+.. math::
+
+    \\rho_i = \\min_T \\sum_{j \\in L_i} r_j^2 \\quad \\text{s.t.} \\quad
+    -e_k T_{max,k} \\le T_k \\le e_k T_{max,k}, \\quad T_k = 0 \\text{ for failed } k, \\quad
+    \\sum_{j \\in L_l} r_j^2 = \\rho_l \\ (l < i),
+
+and finally, among the thrusts that attain every ``rho_i``, the one of least ``T^T W T``
+(``W`` the Eq. 18 thrust weights). A lower level therefore never trades away residual of a
+higher one -- exactly, not through large weights (Kerrigan & Maciejowski, "Designing model
+predictive controllers with prioritised constraints and objectives", 2002; Johansen & Fossen,
+"Control allocation -- a survey", Automatica 49 (2013), section 2.2.4, on prioritised
+allocation).
+
+How each level is solved exactly. A level's objective depends on ``T`` only through the
+level's rows of ``B T``, and it is strictly convex in them, so the optimal *achieved force*
+``(B T)_{L_l}`` of a level is unique even where its thrusts are not. The constraint "level
+``l`` keeps its optimum" is therefore the linear equality ``B_{L_l} T = (B T^*_l)_{L_l}``;
+the stacked equalities of the levels above are reduced to an orthonormal basis of their row
+space (SVD), so dependent rows (a DOF lost to the faults, two levels sharing a thruster)
+never reach the solver. Each level is then a small QP -- ``m`` variables, a box, at most
+five equalities -- solved by DAQP (Arnström, Bemporad & Axehill, IEEE TAC 67(8), 2022). A
+level's Hessian ``2 A^T A`` is only positive semi-definite (the other levels' directions are
+free), which DAQP handles with proximal-point outer iterations (``eps_prox > 0``): each is an
+exact active-set solve of ``f(x) + eps/2 ||x - x_k||^2``; they converge to a minimiser of
+``f`` itself, not of a weighted blend (Arnström et al., section VI). The final minimum-norm
+step has a positive definite Hessian and is a single active-set solve.
+
+Two exact shortcuts keep it fast in a control loop. If the weighted pseudo-inverse (Eq. 18,
+``dof_weights`` and ``weights`` as here) meets the whole demand within the bounds, it *is* the
+lexicographic solution (every ``rho_i = 0``, and it is the least-``T^T W T`` thrust that meets
+the demand), so no QP is solved. A level whose rows of ``B`` are zero for the working
+thrusters (a lost DOF, such as roll for the paper's vehicle) has nothing to decide and is
+skipped.
+
+Variables are scaled (``x_k = T_k / (e_k T_max,k)``, box ``[-1, 1]``, failed thrusters
+removed) and the objective divided by ``T_ref^2`` as in :mod:`auvctl.allocation.qp`.
+
+Statuses are those of :mod:`auvctl.allocation.base`; a DAQP failure at any level gives
+status ``"fallback"`` with the clipped pseudo-inverse's thrusts, and the message names the
+level.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..exceptions import InputError
+from ..params import Vehicle
+from ..thruster import thrust_bounds
+from ..vehicle import DOF_NAMES
+from .base import MET_TOL, AllocationSetup, Allocator
+from .pinv import weighted_pinv
+
+__all__ = ["PrioritizedAllocator", "DEFAULT_LEVELS", "PRIORITY_DAQP_SETTINGS",
+           "PROX_RETRIES", "parse_levels"]
+
+#: Default priority levels: depth, roll and pitch (keep the vehicle level and at depth),
+#: then horizontal position, then heading.
+DEFAULT_LEVELS: tuple[tuple[str, ...], ...] = (("Z", "K", "M"), ("X", "Y"), ("N",))
+
+#: DAQP settings of the level QPs. ``primal_tol`` 1e-12 in scaled units (as in
+#: :mod:`auvctl.allocation.fast_qp`); ``eps_prox`` 1e-3 turns on the proximal-point outer
+#: iterations the semi-definite level Hessians need, ``eta_prox`` 1e-12 is their stopping
+#: tolerance on the change of ``x`` (scaled units; 1e-12 x 79 N). Checked against a
+#: level-by-level cvxpy/Clarabel solution to 1e-6 N (tests/test_allocation_prioritized.py).
+PRIORITY_DAQP_SETTINGS: dict[str, Any] = {
+    "primal_tol": 1e-12, "eps_prox": 1e-2, "eta_prox": 1e-12, "iter_limit": 5000,
+}
+#: Factors on ``eps_prox`` tried in turn when a level's solve fails. After a level that
+#: saturates every thruster the rest of the problem sits at a vertex where more constraints
+#: are active than there are free variables; DAQP occasionally reports that degenerate point
+#: as infeasible at one proximal weight and solves it at another.
+PROX_RETRIES: tuple[float, ...] = (1.0, 10.0, 0.1)
+
+def parse_levels(levels: Sequence[Sequence[str | int]] | None) -> tuple[tuple[int, ...], ...]:
+    """Priority levels as tuples of 0-based DOF indices, checked.
+
+    Parameters
+    ----------
+    levels : sequence of sequences of str or int, or None
+        Highest priority first; each DOF given by name (``"X"``, ..., ``"N"``) or 0-based
+        index. Every one of the six DOFs must appear exactly once. ``None`` gives
+        :data:`DEFAULT_LEVELS`.
+
+    Returns
+    -------
+    tuple of tuple of int
+
+    Raises
+    ------
+    InputError
+        For an empty level, an unknown DOF, a DOF given twice or a DOF left out.
+
+    Examples
+    --------
+    >>> parse_levels([["Z", "K", "M"], ["X", "Y"], ["N"]])
+    ((2, 3, 4), (0, 1), (5,))
+    """
+    if levels is None:
+        levels = DEFAULT_LEVELS
+    if isinstance(levels, str) or not isinstance(levels, Sequence) or len(levels) == 0:
+        raise InputError(f"priority levels: expected a list of lists of DOF names "
+                         f"({', '.join(DOF_NAMES)}), highest priority first, got {levels!r}")
+    out: list[tuple[int, ...]] = []
+    seen: dict[int, int] = {}
+    for i, level in enumerate(levels, start=1):
+        if isinstance(level, str | int):
+            level = [level]
+        if not isinstance(level, Sequence) or len(level) == 0:
+            raise InputError(f"priority level {i}: expected a non-empty list of DOF names, "
+                             f"got {level!r}")
+        idx = []
+        for dof in level:
+            if isinstance(dof, str) and dof.upper() in DOF_NAMES:
+                j = DOF_NAMES.index(dof.upper())
+            elif isinstance(dof, int | np.integer) and not isinstance(dof, bool) \
+                    and 0 <= int(dof) < 6:
+                j = int(dof)
+            else:
+                raise InputError(f"priority level {i}: unknown DOF {dof!r}; expected one of "
+                                 f"{', '.join(DOF_NAMES)}")
+            if j in seen:
+                raise InputError(f"priority levels: DOF {DOF_NAMES[j]} appears in level "
+                                 f"{seen[j]} and again in level {i}; each DOF belongs to "
+                                 "exactly one level")
+            seen[j] = i
+            idx.append(j)
+        out.append(tuple(idx))
+    missing = [DOF_NAMES[j] for j in range(6) if j not in seen]
+    if missing:
+        raise InputError(f"priority levels: DOF {', '.join(missing)} missing; every one of "
+                         f"{', '.join(DOF_NAMES)} must be in exactly one level (put DOFs you "
+                         "do not care about in a last level)")
+    return tuple(out)
+
+
+def _null_space(C: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Orthonormal basis (columns) of the null space of ``C`` (rank by a 1e-10 relative
+    singular-value threshold)."""
+    _, sv, Vt = np.linalg.svd(C)
+    r = int(np.sum(sv > 1e-10 * sv[0])) if sv.size and sv[0] > 0 else 0
+    return np.ascontiguousarray(Vt[r:].T)
+
+
+class PrioritizedAllocator(Allocator):
+    """Lexicographic allocation over DOF priority levels, each level a DAQP solve.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    levels : sequence of sequences of str, optional
+        DOF priority levels, highest first (:func:`parse_levels`); default
+        :data:`DEFAULT_LEVELS`.
+    weights : (m,) array_like, optional
+        Thrust weights of the final minimum-norm step (Eq. 18's ``W``); ones if omitted.
+    dof_weights : (6,) array_like, optional
+        Weights on the residual *within* a level (which DOF of a level gives way first);
+        ones if omitted. They never trade one level against another.
+    settings : dict, optional
+        DAQP settings overriding :data:`PRIORITY_DAQP_SETTINGS`.
+
+    Examples
+    --------
+    After T1 and T4 fail (the paper's Case 2), T2 and T3 cannot make X, Y and N
+    independently; position comes first, so the yaw moment is what gives way
+    (``N = 0.47 X + 0.8 Y`` is all they can make):
+
+    >>> from auvctl import load_vehicle
+    >>> from auvctl.health import ThrusterHealth
+    >>> from auvctl.allocation import make_allocator
+    >>> v = load_vehicle("paper-auv")
+    >>> alloc = make_allocator("prioritized-qp", v)
+    >>> health = ThrusterHealth.from_failed(v, ["T1", "T4"])
+    >>> r = alloc.allocate([20.0, 10.0, 0, 0, 0, 5.0], health)
+    >>> r.status, abs(r.residual).round(6).tolist()
+    ('dof_lost', [0.0, 0.0, 0.0, 0.0, 0.0, 12.4])
+    """
+
+    method = "prioritized-qp"
+
+    def __init__(
+        self,
+        vehicle: Vehicle,
+        *,
+        levels: Sequence[Sequence[str | int]] | None = None,
+        weights: ArrayLike | None = None,
+        dof_weights: ArrayLike | None = None,
+        settings: dict[str, Any] | None = None,
+    ) -> None:
+        super().__init__(vehicle, dof_weights=dof_weights)
+        self.levels = parse_levels(levels)
+        self.weights = self._check_thrust_weights(weights)
+        self.settings = dict(PRIORITY_DAQP_SETTINGS)
+        if settings:
+            self.settings.update(settings)
+        # Largest healthy thrust bound [N]: the scale of the variables and the objective.
+        self.T_ref = float(np.max(thrust_bounds(vehicle.thruster_params)[1]))
+
+    @property
+    def level_names(self) -> tuple[tuple[str, ...], ...]:
+        """The priority levels as DOF names, highest first."""
+        return tuple(tuple(DOF_NAMES[j] for j in lv) for lv in self.levels)
+
+    def _prepare(self, s: AllocationSetup) -> None:
+        J = s.idx
+        P = np.zeros((self.m, 6))
+        P[J] = weighted_pinv(self.B[:, J], self.weights[J], self.dof_weights)
+        s.data["P"] = P
+        S = s.ub[J]
+        # Scaled, weighted rows: r = A x - D tau / T_ref with x = T_J / S.
+        A = self.dof_weights[:, None] * self.B[:, J] * S[None, :] / self.T_ref
+        s.data["A"] = A
+        s.data["S"] = S
+        active = [lv for lv in self.levels
+                  if np.any(np.abs(A[list(lv)]) > 1e-12 * max(1.0, float(np.abs(A).max())))]
+        s.data["levels"] = [list(lv) for lv in active]
+        # Final step: min x^T diag(w S^2) x / T_ref^2 -> Hessian 2 diag(w S^2) / T_ref^2.
+        s.data["H_norm"] = np.diag(2.0 * self.weights[J] * S ** 2 / self.T_ref ** 2)
+
+    def _fallback(self, tau: NDArray[np.float64], s: AllocationSetup, why: str, raw: str
+                  ) -> tuple[NDArray[np.float64], str, str, str]:
+        return (s.data["P"] @ tau, "fallback",
+                f"{why}; used the clipped pseudo-inverse instead", raw)
+
+    def _solve(self, tau: NDArray[np.float64], s: AllocationSetup
+               ) -> tuple[NDArray[np.float64], str | None, str, str]:
+        import daqp
+
+        d = s.data
+        T_p = d["P"] @ tau
+        scale = 1.0 + float(np.max(np.abs(tau)))
+        if (np.all(T_p <= s.ub) and np.all(T_p >= s.lb)
+                and float(np.max(np.abs(s.B @ T_p - tau))) <= 1e-3 * MET_TOL * scale):
+            return T_p, None, "", "pseudo-inverse within bounds"
+        A, S, J = d["A"], d["S"], s.idx
+        k = J.size
+        b = self.dof_weights * tau / self.T_ref
+        st = self.settings
+        levels = d["levels"]
+        # The thrusts that keep every level so far at its optimum: x = x0 + N z, with N an
+        # orthonormal basis of the null space of the stacked rows of those levels.
+        x0 = np.zeros(k)
+        N = np.eye(k)
+        rows = np.zeros((0, k))
+        for i, lv in enumerate(levels):
+            Ai, bi = A[lv], b[lv]
+            AN = Ai @ N
+            z, flag = self._daqp(daqp, 2.0 * AN.T @ AN, 2.0 * AN.T @ (Ai @ x0 - bi), N, x0, st)
+            if flag < 1:
+                return self._fallback(tau, s, f"DAQP failed on priority level {i + 1} "
+                                      f"({'/'.join(DOF_NAMES[j] for j in lv)}), exit flag "
+                                      f"{flag}", f"exitflag {flag} at level {i + 1}")
+            x0 = np.clip(x0 + N @ z, -1.0, 1.0)
+            rows = np.vstack([rows, Ai])
+            N = _null_space(rows)
+            if N.shape[1] == 0:
+                break
+        if N.shape[1] > 0:
+            # Least T^T W T among the thrusts that keep every level's optimum.
+            Hn = d["H_norm"]
+            z, flag = self._daqp(daqp, N.T @ Hn @ N, N.T @ (Hn @ x0), N, x0,
+                                 {**st, "eps_prox": 0.0})
+            if flag < 1:
+                return self._fallback(tau, s, f"DAQP failed on the minimum-norm step, exit "
+                                      f"flag {flag}", f"exitflag {flag} at the norm step")
+            x0 = np.clip(x0 + N @ z, -1.0, 1.0)
+        T = np.zeros(self.m)
+        T[J] = x0 * S
+        return T, None, "", "optimal"
+
+    @staticmethod
+    def _daqp(daqp: Any, H: NDArray, f: NDArray, N: NDArray, x0: NDArray,
+              st: dict[str, Any]) -> tuple[NDArray, int]:
+        """``min 1/2 z^T H z + f^T z`` s.t. ``-1 <= x0 + N z <= 1``, by DAQP: (z, exit flag).
+
+        Rows of ``N`` that are zero (thrusts already fixed by the levels above) are left out:
+        a constraint on a fixed value would only make the problem degenerate.
+        """
+        keep = np.any(np.abs(N) > 1e-12, axis=1)
+        G = np.ascontiguousarray(N[keep])
+        H = np.ascontiguousarray(0.5 * (H + H.T))
+        f = np.ascontiguousarray(f)
+        sense = np.zeros(G.shape[0], np.int32)
+        flag = 0
+        retries = PROX_RETRIES if st.get("eps_prox", 0.0) > 0 else (1.0,)
+        for factor in retries:
+            opts = {**st, "eps_prox": st.get("eps_prox", 0.0) * factor}
+            z, _, flag, _ = daqp.solve(H, f, G, 1.0 - x0[keep], -1.0 - x0[keep], sense, **opts)
+            z = np.asarray(z, dtype=float)
+            if flag >= 1 and np.all(np.isfinite(z)):
+                return z, int(flag)
+        return np.zeros(N.shape[1]), int(flag) if flag < 1 else -100
+
+    def level_residuals(self, tau: ArrayLike, thrust: ArrayLike) -> NDArray[np.float64]:
+        """Weighted residual norm of each priority level, ``sqrt(rho_i)``, for given thrusts.
+
+        Parameters
+        ----------
+        tau : (6,) array_like
+            Demand [N, N m].
+        thrust : (m,) array_like
+            Thrusts [N].
+
+        Returns
+        -------
+        (p,) ndarray
+            ``||w_tau (B T - tau)||`` over each level's DOFs [N, N m], highest level first.
+        """
+        r = self.dof_weights * (self.B @ np.asarray(thrust, float) - np.asarray(tau, float))
+        return np.array([float(np.linalg.norm(r[list(lv)])) for lv in self.levels])

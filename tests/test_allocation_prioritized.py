@@ -1,0 +1,168 @@
+"""Tests of the prioritised (lexicographic) allocator.
+
+Independent reference: the lexicographic problem solved level by level with cvxpy/Clarabel at
+tight tolerance, the definition of the method written out directly (each level minimises its
+own weighted residual subject to the bounds and to every higher level keeping what it
+achieved, then the least ``T^T W T``). Interior-point solvers need a strictly feasible point,
+which a fully saturated level does not leave, so the reference relaxes the bounds and the
+earlier levels' forces by ``rel * T_ref`` (1e-10 x 79 N = 8e-9 N first; retried at 1e-9 and
+1e-8 when Clarabel still reports a failure). That relaxation and Clarabel's 1e-14 tolerances
+put the reference within about 3e-7 N of the exact answer (measured: 3e-8 N on the paper's
+AUV, 2.7e-7 N on the BlueROV2 over 150 random cases each), so 1e-6 N is a tight check.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from auvctl import load_vehicle
+from auvctl.allocation import make_allocator
+from auvctl.allocation.prioritized import DEFAULT_LEVELS, PrioritizedAllocator, parse_levels
+from auvctl.exceptions import InputError
+from auvctl.health import ThrusterHealth
+
+
+def _clarabel(problem) -> None:
+    import cvxpy as cp
+
+    for tol in (1e-14, 1e-12, 1e-10):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                problem.solve(solver="CLARABEL", tol_gap_abs=tol, tol_gap_rel=tol,
+                              tol_feas=tol, max_iter=400)
+        except cp.error.SolverError:
+            continue
+        # "optimal_inaccurate" at 1e-14 is still far closer than "optimal" at 1e-10.
+        if problem.status in ("optimal", "optimal_inaccurate"):
+            return
+    raise RuntimeError(f"reference solve failed: {problem.status}")
+
+
+def lexicographic_cvxpy(alloc: PrioritizedAllocator, tau, health):
+    """The lexicographic allocation, level by level with cvxpy (see the module docstring)."""
+    import cvxpy as cp
+
+    s = alloc.setup(health)
+    B, D, W, T_ref = alloc.B, alloc.dof_weights, alloc.weights, alloc.T_ref
+    for rel in (1e-10, 1e-9, 1e-8):
+        try:
+            T = cp.Variable(alloc.m)
+            relax = rel * T_ref * s.working
+            cons = [T >= s.lb - relax, T <= s.ub + relax]
+            for lv in alloc.levels:
+                lv = list(lv)
+                obj = cp.sum_squares(cp.multiply(D[lv], B[lv] @ T - tau[lv]) / T_ref)
+                _clarabel(cp.Problem(cp.Minimize(obj), cons))
+                achieved = B[lv] @ np.clip(T.value, s.lb, s.ub)
+                cons = cons + [cp.norm(B[lv] @ T - achieved) <= rel * T_ref]
+            _clarabel(cp.Problem(cp.Minimize(cp.sum_squares(cp.multiply(np.sqrt(W), T))
+                                             / T_ref ** 2), cons))
+            return np.asarray(T.value)
+        except RuntimeError:
+            continue
+    raise AssertionError("the cvxpy reference failed at every relaxation")  # pragma: no cover
+
+
+def _random_case(rng, vehicle):
+    n_failed = int(rng.integers(0, 3))
+    failed = [int(i) for i in rng.choice(vehicle.n_thrusters, n_failed, replace=False)]
+    health = ThrusterHealth.healthy(vehicle).with_failed(failed)
+    # Demand scales from well inside to far outside the attainable set (79 N per thruster
+    # on the paper's AUV); roll, pitch and yaw moments smaller as the lever arms are < 1 m.
+    tau = rng.normal(size=6) * rng.choice([30.0, 100.0, 300.0]) * np.array(
+        [1.0, 1.0, 1.0, 0.3, 0.5, 0.5])
+    return tau, health
+
+
+@pytest.mark.parametrize("name", ["paper-auv", "bluerov2-heavy"])
+def test_equals_level_by_level_cvxpy(name):
+    vehicle = load_vehicle(name)
+    alloc = make_allocator("prioritized-qp", vehicle)
+    rng = np.random.default_rng(7)
+    for _ in range(40):
+        tau, health = _random_case(rng, vehicle)
+        r = alloc.allocate(tau, health)
+        assert r.status != "fallback", r.message
+        T_ref = lexicographic_cvxpy(alloc, tau, health)
+        # 1e-6 N: the reference is within ~3e-7 N of exact (module docstring).
+        np.testing.assert_allclose(r.thrust, T_ref, rtol=0, atol=1e-6)
+        # Bounds hold and failed thrusters are exactly zero.
+        s = alloc.setup(health)
+        assert np.all(r.thrust <= s.ub) and np.all(r.thrust >= s.lb)
+        assert np.all(r.thrust[~health.working] == 0.0)
+
+
+@pytest.mark.parametrize("name", ["paper-auv", "bluerov2-heavy"])
+def test_no_level_is_traded_for_a_lower_one(name):
+    """The level residuals are lexicographically minimal: against any other bounded
+    allocation (here the weighted QP with a heavy heading weight), the first level where the
+    two differ is one where the prioritised allocation is better."""
+    vehicle = load_vehicle(name)
+    prio = make_allocator("prioritized-qp", vehicle)
+    weighted = make_allocator("fast-qp", vehicle, dof_weights=[1.0, 1.0, 1.0, 1.0, 1.0, 10.0])
+    rng = np.random.default_rng(3)
+    traded = 0
+    for _ in range(100):
+        tau, health = _random_case(rng, vehicle)
+        lp = prio.level_residuals(tau, prio.allocate(tau, health).thrust)
+        lw = prio.level_residuals(tau, weighted.allocate(tau, health).thrust)
+        # 1e-6 N: the accuracy the cvxpy comparison above establishes.
+        differ = np.flatnonzero(np.abs(lp - lw) > 1e-6)
+        if differ.size:
+            assert lp[differ[0]] < lw[differ[0]], (tau, health, lp, lw)
+            traded += bool(np.any(lw[differ] < lp[differ]))
+    # The check can fail: the weighted QP does give up higher-level residual for heading in
+    # a good share of the cases (measured: 45 of 100 on the paper's AUV, 92 on the
+    # BlueROV2), and each of those is one the prioritised allocation refuses.
+    assert traded > 10
+
+def test_inside_the_attainable_set_it_is_the_pseudo_inverse():
+    vehicle = load_vehicle("paper-auv")
+    prio = make_allocator("prioritized-qp", vehicle)
+    pinv = make_allocator("pinv", vehicle)
+    tau = np.array([20.0, -15.0, 30.0, 0.0, 5.0, 8.0])  # far inside 2 x 79 N per axis
+    rp = prio.allocate(tau)
+    np.testing.assert_allclose(rp.thrust, pinv.allocate(tau).thrust, atol=1e-12)
+    assert rp.status == "ok"
+
+
+def test_case2_faults_position_is_kept_and_heading_gives_way():
+    vehicle = load_vehicle("paper-auv")
+    prio = make_allocator("prioritized-qp", vehicle)
+    tau = np.array([20.0, 10.0, 0.0, 0.0, 0.0, 5.0])
+    # T1 alone failed: T2, T3, T4 still make X, Y and N independently; demand met.
+    r1 = prio.allocate(tau, ThrusterHealth.from_failed(vehicle, ["T1"]))
+    assert r1.status == "ok"
+    np.testing.assert_allclose(r1.residual, 0.0, atol=1e-9)
+    # T1 and T4 failed (the paper's Case 2): T2 (at y = -0.47 m) and T3 (at x = 0.8 m) fix
+    # N = 0.47 X + 0.8 Y [N m] (lever arms of docs/model.rst). X and Y are met exactly and N
+    # is what they leave: 0.47 * 20 + 0.8 * 10 = 17.4 N m instead of 5.
+    r2 = prio.allocate(tau, ThrusterHealth.from_failed(vehicle, ["T1", "T4"]))
+    assert r2.status == "dof_lost"
+    np.testing.assert_allclose(r2.residual[:5], 0.0, atol=1e-9)
+    np.testing.assert_allclose(r2.tau_achieved[5], 17.4, atol=1e-9)
+
+
+@pytest.mark.parametrize("levels, match", [
+    ([["Z", "K", "M"], ["X", "Y"]], "DOF N missing"),
+    ([["Z", "K", "M"], ["X", "Y", "Z"], ["N"]], "DOF Z appears in level 1 and again in level 2"),
+    ([["Z", "K", "M"], ["X", "Q"], ["N", "Y"]], "unknown DOF 'Q'"),
+    ([["Z", "K", "M"], [], ["X", "Y", "N"]], "priority level 2: expected a non-empty list"),
+    ([], "expected a list of lists"),
+    ("ZKMXYN", "expected a list of lists"),
+])
+def test_bad_levels_are_rejected(levels, match):
+    with pytest.raises(InputError, match=match):
+        parse_levels(levels)
+    with pytest.raises(InputError, match=match):
+        make_allocator("prioritized-qp", load_vehicle("paper-auv"), levels=levels)
+
+
+def test_default_levels_and_names():
+    alloc = make_allocator("prioritized-qp", load_vehicle("paper-auv"))
+    assert alloc.level_names == DEFAULT_LEVELS
+    assert parse_levels([[2, 3, 4], ["x", "y"], ["N"]]) == ((2, 3, 4), (0, 1), (5,))
