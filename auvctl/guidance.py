@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import InputError, ParameterError
 
-__all__ = ["WaypointPath", "PAPER_WAYPOINTS"]
+__all__ = ["WaypointPath", "PAPER_WAYPOINTS", "distance_to_polyline"]
 
 #: The paper's path (MODEL.md section 8; paper Fig. 7) in NED [m]: submerge 5 m, -5 m in x,
 #: back to x = 0 while moving 3 m in y, 2 m more in y, -5 m in x, surface.
@@ -41,6 +41,47 @@ PAPER_WAYPOINTS: NDArray[np.float64] = np.array(
         [-5.0, 5.0, 0.0],
     ]
 )
+
+
+def distance_to_polyline(points: ArrayLike, waypoints: ArrayLike) -> NDArray[np.float64]:
+    """Distance from each point to the polyline through ``waypoints`` (the cross-track error).
+
+    The distance to the nearest point of any leg (a segment between consecutive waypoints,
+    end points included), so it does not depend on where a time-parameterised reference is:
+    a vehicle that lags along the path has zero cross-track error.
+
+    Parameters
+    ----------
+    points : (N, 3) array_like
+        Positions in NED [m].
+    waypoints : (k, 3) array_like
+        The path's waypoints in NED [m], ``k >= 1`` (one waypoint: distance to it).
+
+    Returns
+    -------
+    (N,) ndarray
+        Distances [m].
+
+    Examples
+    --------
+    >>> distance_to_polyline([[1.0, 2.0, 0.0], [5.0, 0.0, 0.0]], [[0, 0, 0], [4, 0, 0]])
+    array([2., 1.])
+    """
+    P = np.atleast_2d(np.asarray(points, dtype=float))
+    W = np.atleast_2d(np.asarray(waypoints, dtype=float))
+    if P.shape[-1] != 3 or W.shape[-1] != 3 or W.shape[0] == 0:
+        raise InputError(f"distance_to_polyline: expected (N, 3) points and (k >= 1, 3) "
+                         f"waypoints [m], got shapes {P.shape} and {W.shape}")
+    if len(W) == 1:
+        return np.linalg.norm(P - W[0], axis=1)
+    a, d = W[:-1], np.diff(W, axis=0)                      # (L, 3) leg starts and vectors
+    dd = np.einsum("ij,ij->i", d, d)
+    rel = P[:, None, :] - a[None, :, :]                    # (N, L, 3)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.where(dd > 0, np.einsum("nlj,lj->nl", rel, d) / dd, 0.0)
+    s = np.clip(s, 0.0, 1.0)
+    dist = np.linalg.norm(rel - s[:, :, None] * d[None, :, :], axis=2)
+    return dist.min(axis=1)
 
 
 @dataclass(frozen=True, eq=False)
@@ -199,6 +240,16 @@ class WaypointPath:
             on = (tt >= self._depart[i]) & (tt < self._arrive[i + 1])
             out[on] = (wp[i + 1] - wp[i]) / self._lengths[i] * self.speed
         return out[0] if scalar else out
+
+    def cross_track(self, points: ArrayLike) -> NDArray[np.float64]:
+        """Distance from each position to the path's polyline [m] (:func:`distance_to_polyline`).
+
+        Parameters
+        ----------
+        points : (N, 3) array_like
+            Positions in NED [m].
+        """
+        return distance_to_polyline(points, self.waypoints)
 
     def eta_ref(self, t: ArrayLike) -> NDArray[np.float64]:
         """Pose reference ``[x_r, y_r, z_r, 0, 0, psi_r]`` [m, rad]; (6,) or (N, 6)."""

@@ -187,6 +187,27 @@ class SimulationResult:
         e[:, 3:] = np.pi - np.mod(np.pi - e[:, 3:], 2.0 * np.pi)
         return e
 
+    def cross_track_error(self) -> NDArray[np.float64]:
+        """Distance from the vehicle to the geometric path, (K,) [m].
+
+        The path is the polyline through ``metadata["path"]["waypoints_m"]`` (written by
+        :func:`~auvctl.simulation.simulate`); unlike :meth:`error` it does not depend on where
+        the time-parameterised reference point is, only on how far the vehicle is from the
+        path (:func:`auvctl.guidance.distance_to_polyline`).
+
+        Raises
+        ------
+        InputError
+            If the metadata has no path.
+        """
+        from .guidance import distance_to_polyline
+
+        wp = (self.metadata.get("path") or {}).get("waypoints_m")
+        if not wp:
+            raise InputError("cross-track error: the result's metadata has no path "
+                             "(metadata['path']['waypoints_m'])")
+        return distance_to_polyline(self.eta[:, :3], np.asarray(wp, dtype=float))
+
     def metrics(self) -> dict[str, Any]:
         """Summary numbers of the run (plain floats, JSON-able).
 
@@ -195,7 +216,10 @@ class SimulationResult:
         dict
             ``max_abs_error_m`` and ``rms_error_m`` ({"x", "y", "z"}) [m],
             ``max_position_error_norm_m`` [m], ``final_position_error_m`` (norm at the end)
-            [m], ``max_abs_heading_error_rad``, ``max_abs_pitch_error_rad``,
+            [m], ``max_cross_track_m`` and ``rms_cross_track_m`` (distance to the geometric
+            path, :meth:`cross_track_error`; None without a path) [m],
+            ``max_abs_heading_error_rad`` (from the heading reference, which a fault-aware
+            guidance commands), ``max_abs_pitch_error_rad``,
             ``max_abs_roll_rad`` [rad], ``saturated_time_s`` (time with any thruster at a
             bound) [s], ``energy_J`` [J], ``max_abs_thrust_N`` per thruster [N],
             ``allocation_status_counts`` (control instants per status), ``duration_s``,
@@ -208,6 +232,11 @@ class SimulationResult:
         statuses, counts = np.unique(self.allocation_status, return_counts=True)
         duration = float(self.t[-1] - self.t[0])
         wall = self.metadata.get("wall_time_s")
+        try:
+            xte = self.cross_track_error()
+            max_xte, rms_xte = float(np.max(xte)), float(np.sqrt(np.mean(xte ** 2)))
+        except InputError:
+            max_xte = rms_xte = None
         return {
             "max_abs_error_m": dict(zip("xyz", np.max(np.abs(pos), axis=0).tolist(),
                                         strict=True)),
@@ -215,6 +244,8 @@ class SimulationResult:
                                     strict=True)),
             "max_position_error_norm_m": float(np.max(np.linalg.norm(pos, axis=1))),
             "final_position_error_m": float(np.linalg.norm(pos[-1])),
+            "max_cross_track_m": max_xte,
+            "rms_cross_track_m": rms_xte,
             "max_abs_heading_error_rad": float(np.max(np.abs(e[:, 5]))),
             "max_abs_pitch_error_rad": float(np.max(np.abs(e[:, 4]))),
             "max_abs_roll_rad": float(np.max(np.abs(e[:, 3]))),

@@ -90,3 +90,26 @@ def test_eta_ref_layout():
 def test_bad_paths_are_rejected(kwargs, text):
     with pytest.raises(ParameterError, match=text):
         WaypointPath(**kwargs)
+
+
+def test_cross_track_is_the_distance_to_the_polyline():
+    from auvctl.guidance import distance_to_polyline
+
+    wp = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 5.0], [-5.0, 0.0, 5.0]])
+    pts = np.array([
+        [0.3, 0.4, 2.0],     # beside the first (vertical) leg: sqrt(0.3^2 + 0.4^2) = 0.5
+        [-2.0, 0.0, 5.0],    # on the second leg: 0
+        [-6.0, 0.0, 5.0],    # 1 m past the last waypoint: 1
+        [0.0, 0.0, -2.0],    # 2 m above the first waypoint: 2
+        [-1.0, 1.0, 4.0],    # nearest the second leg at (-1, 0, 5): sqrt(1 + 1) = 1.414
+    ])
+    np.testing.assert_allclose(distance_to_polyline(pts, wp),
+                               [0.5, 0.0, 1.0, 2.0, np.sqrt(2.0)], atol=1e-12)
+    # A zero-length leg (a duplicate waypoint) and a single waypoint are allowed.
+    wp2 = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    np.testing.assert_allclose(distance_to_polyline([[0.5, 2.0, 0.0]], wp2), [2.0])
+    np.testing.assert_allclose(distance_to_polyline([[3.0, 4.0, 0.0]], wp[:1]), [5.0])
+    # A lagging point on the path has zero cross-track error whatever the reference does.
+    path = WaypointPath(wp, speed=0.1)
+    np.testing.assert_allclose(path.cross_track(path.position([0.0, 10.0, 60.0, 90.0])), 0.0,
+                               atol=1e-12)

@@ -85,6 +85,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"  max |heading error| {metrics['max_abs_heading_error_rad']:.3g} rad, "
           f"max |pitch error| {metrics['max_abs_pitch_error_rad']:.3g} rad, "
           f"max |roll| {metrics['max_abs_roll_rad']:.3g} rad")
+    if metrics.get("max_cross_track_m") is not None:
+        print(f"  max cross-track error (distance to the path) "
+              f"{metrics['max_cross_track_m']:.4f} m")
     print(f"  final position error {metrics['final_position_error_m']:.4f} m; any thruster "
           f"saturated for {metrics['saturated_time_s']:g} s; energy "
           f"{metrics['energy_J']:.1f} J")
