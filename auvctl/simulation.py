@@ -463,6 +463,7 @@ def simulate(
     t0: float = 0.0,
     metadata: dict[str, Any] | None = None,
     progress: Callable[[float], None] | None = None,
+    guidance: Any | None = None,
 ) -> SimulationResult:
     """Run the closed loop of the paper's Fig. 6 and record it.
 
@@ -500,6 +501,13 @@ def simulate(
     progress : callable, optional
         Called as ``progress(dt)`` with the simulated time advanced since the last call [s],
         about 200 times per run.
+    guidance : object, optional
+        A guidance law that computes the pose reference in the loop from the measurements:
+        any object with ``reset(vehicle, t0)`` and ``reference(t, eta, nu, health) -> (6,)``
+        (e.g. :class:`auvctl.guidance_fault_aware.FaultAwareGuidance`), called once per
+        control instant with the current health estimate. ``path`` is then only the
+        geometry recorded in the metadata (and the default initial pose). Without it the
+        reference is ``path.eta_ref(t)``, evaluated for the whole grid at once.
 
     Returns
     -------
@@ -589,6 +597,8 @@ def simulate(
     V_prev = np.zeros(m)
     T_cmd_prev = np.zeros(m)
     health = estimator.reset(vehicle, t0)
+    if guidance is not None:
+        guidance.reset(vehicle, t0)
     energy = 0.0
     report_every = max(1, K // 200)
     last_reported = t0
@@ -603,6 +613,8 @@ def simulate(
         # 2-4. guidance, control, allocation, saturation
         eta = np.array(y[:6])
         nu = np.array(y[6:])
+        if guidance is not None:
+            eta_ref_all[k] = guidance.reference(t, eta, nu, health)
         tau_d = control_law(eta, nu, eta_ref_all[k], gains)
         alloc = allocator.allocate(tau_d, health)
         V = np.clip(alloc.voltage, -V_max, V_max)
@@ -681,6 +693,7 @@ def simulate(
                     "description": fl.describe(vehicle.thruster_names)}
                    for fl in faults.faults],
         "health_estimator": type(estimator).__name__,
+        "guidance": "path" if guidance is None else type(guidance).__name__,
         "wall_time_s": wall,
     }
     meta.update(metadata or {})

@@ -1,0 +1,378 @@
+"""Fault-aware guidance: command the heading an under-actuated horizontal plane can hold.
+
+When thrusters fail so that the remaining ones can no longer make the horizontal force
+``(X, Y)`` and the yaw moment ``N`` independently (rank 2 of the ``X, Y, N`` rows of the
+working thrusters' ``B``; e.g. the paper's Case 2 after T1 and T4 fail, where T2 and T3
+give ``N = a X + b Y``), every achievable ``tau_h = (X, Y, N)`` satisfies one linear
+relation ``c^T tau_h = 0``, with ``c`` the left null vector of those rows. A heading fixed in
+advance then cannot be held while the vehicle moves: the force that steady motion needs
+comes with a yaw moment. This guidance instead *commands* the heading at which the motion the
+path needs is sustainable with the remaining thrusters and no unbalanced yaw moment, and
+turns it as the path turns.
+
+The physics (derived from the vehicle model, not only from the geometry):
+
+- Steady motion at speed ``U`` in the body direction ``beta`` (``nu = U (cos beta,
+  sin beta, 0, 0, 0, 0)``) needs the generalised force ``tau(beta) = C(nu) nu + D(nu) nu``
+  (Fossen 2021, Eq. 6.2 at zero acceleration; ``C`` includes the added-mass Munk moment
+  ``(Y_vdot - X_udot) u v``, ``D`` the linear and quadratic damping). Drag is not parallel
+  to the velocity when surge and sway damping differ, so the direction the vehicle can
+  *move* without yawing, ``beta*`` with ``c^T tau_h(beta*) = 0``, is not the direction it
+  can *push* without yawing (``c^T (X, Y, 0) = 0``): for the paper's AUV after T1 and T4
+  fail the push direction is 30.4 deg to port of the bow but the motion direction only
+  3.4 deg (surge drag is ten times smaller than sway drag).
+- With ``beta*`` found, the heading command is ``psi_c = chi - beta*`` where ``chi`` is the
+  course of the path's current leg (NED). Of the roots of ``c^T tau_h(beta) = 0`` (motion
+  "nose first" or "tail first" along the same line) the guidance takes one where the
+  unbalanced moment restores the heading: with the horizontal force held by the position
+  loop, a heading error ``d psi`` changes the body direction of motion by ``-d psi`` and the
+  thrusters' coupled moment by ``-(d/d beta)(c^T tau_h / -c_N) d psi``; the root is stable if
+  that opposes the error (a towed body: the thrusters' common point of action leads). Where
+  ``c_N = 0`` (yaw independent, a force direction lost) both roots are equally good and the
+  one nearer the current command is kept.
+- Every heading change slides the vehicle sideways: the yaw moment can only come with a
+  force through the thrusters' common point of action (the pivot of the turn). The command
+  therefore turns at a limited rate (:attr:`FaultAwareGuidance.turn_rate`), and the position
+  loop, which the prioritised allocation serves first, keeps the vehicle on the path while
+  it turns.
+
+When the working thrusters make ``X, Y, N`` independently (no fault, or one horizontal
+fault on the paper's AUV) the guidance returns the path's reference unchanged, so a run
+without faults is the same run to the last bit. With fewer than two independent horizontal
+DOFs nothing can be steered and the path's reference is returned too (the allocator reports
+the lost DOFs). The reconfiguration is chosen from the health *estimate* at each control
+instant (the one the allocator uses), so it starts when a fault is declared.
+
+Position reference: the path's time-parameterised point, as for :class:`WaypointPath`.
+
+References
+----------
+Fossen, Handbook of Marine Craft Hydrodynamics and Motion Control, 2nd ed., 2021:
+Eq. 6.2 (model), section 12.4 (line-of-sight path following, course vs heading and the
+crab/drift angle ``beta``); Rauber et al., Eq. 23 (the T2/T3 configuration).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .controller import wrap_angle
+from .exceptions import InputError, ParameterError
+from .guidance import WaypointPath
+from .health import ThrusterHealth
+from .params import Vehicle
+from .vehicle import configuration_matrix, coriolis_from_mass, damping_matrix, mass_matrix
+
+__all__ = ["FaultAwareGuidance", "HorizontalCoupling", "horizontal_coupling",
+           "moment_free_direction"]
+
+_H = [0, 1, 5]  # rows X, Y, N of tau
+
+
+@dataclass(frozen=True)
+class HorizontalCoupling:
+    """How the working thrusters constrain the horizontal plane.
+
+    Attributes
+    ----------
+    rank : int
+        Rank of the ``X, Y, N`` rows of the working thrusters' ``B`` (3: independent).
+    c : (3,) ndarray or None
+        For rank 2, the unit left null vector: every achievable ``(X, Y, N)`` has
+        ``c . (X, Y, N) = 0``; None otherwise.
+    push_direction : float or None
+        For rank 2 with ``c_N != 0``: body angle [rad] of the horizontal force the thrusters
+        make with no yaw moment (``c_X X + c_Y Y = 0``); None otherwise.
+    """
+
+    rank: int
+    c: NDArray[np.float64] | None
+    push_direction: float | None
+
+
+def horizontal_coupling(B: NDArray[np.float64], working: ArrayLike) -> HorizontalCoupling:
+    """The coupling of ``X, Y, N`` left by the working thrusters.
+
+    Parameters
+    ----------
+    B : (6, m) ndarray
+        Configuration matrix.
+    working : (m,) bool array_like
+        Thrusters that can deliver thrust.
+
+    Returns
+    -------
+    HorizontalCoupling
+    """
+    Bh = np.asarray(B, float)[_H][:, np.asarray(working, bool)]
+    if Bh.size == 0:
+        return HorizontalCoupling(0, None, None)
+    U, sv, _ = np.linalg.svd(Bh)
+    rank = int(np.sum(sv > 1e-9 * max(1.0, sv[0])))
+    if rank != 2:
+        return HorizontalCoupling(rank, None, None)
+    c = U[:, 2]
+    c = c / np.linalg.norm(c) * (1.0 if c[2] <= 0 else -1.0)
+    push = None
+    if abs(c[2]) > 1e-9:
+        push = math.atan2(-c[0], c[1])  # N = 0 needs (X, Y) along (c_Y, -c_X)
+    return HorizontalCoupling(rank, c, push)
+
+
+def moment_free_direction(vehicle: Vehicle, c: NDArray[np.float64], speed: float,
+                          n_grid: int = 721) -> list[tuple[float, float]]:
+    """Body directions of steady motion whose required force the coupling allows.
+
+    Solves ``g(beta) = c . tau_h(beta) = 0`` with ``tau(beta) = C(nu) nu + D(nu) nu`` at
+    ``nu = speed (cos beta, sin beta, 0, 0, 0, 0)`` (sign changes on a grid, refined by
+    bisection to 1e-12 rad).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The model (mass, added mass, damping).
+    c : (3,) ndarray
+        Left null vector of the ``X, Y, N`` rows (:func:`horizontal_coupling`).
+    speed : float
+        Speed through the water [m/s], > 0.
+    n_grid : int, default 721
+        Grid points on ``[-pi, pi]``.
+
+    Returns
+    -------
+    list of (beta, slope)
+        Each root ``beta`` [rad] with ``slope = d g / d beta`` [N / rad]. With ``c_N < 0``
+        (the convention of :func:`horizontal_coupling`) a root with ``slope > 0`` is one
+        where a heading error is opposed by the coupled yaw moment.
+    """
+    M = mass_matrix(vehicle)
+
+    def g(beta: float) -> float:
+        nu = speed * np.array([math.cos(beta), math.sin(beta), 0.0, 0.0, 0.0, 0.0])
+        tau = coriolis_from_mass(M, nu) @ nu + damping_matrix(vehicle, nu) @ nu
+        return float(c @ tau[_H])
+
+    grid = np.linspace(-math.pi, math.pi, n_grid)
+    vals = np.array([g(b) for b in grid])
+    roots = []
+    for i in range(n_grid - 1):
+        a, b = grid[i], grid[i + 1]
+        fa, fb = vals[i], vals[i + 1]
+        if fa == 0.0:
+            roots.append(a)
+            continue
+        if fa * fb < 0:
+            for _ in range(60):
+                mid = 0.5 * (a + b)
+                fm = g(mid)
+                if fa * fm <= 0:
+                    b, fb = mid, fm
+                else:
+                    a, fa = mid, fm
+                if b - a < 1e-12:
+                    break
+            roots.append(0.5 * (a + b))
+    h = 1e-6
+    return [(float(wrap_angle(r)), (g(r + h) - g(r - h)) / (2 * h)) for r in roots]
+
+
+class FaultAwareGuidance:
+    """Pose reference with a heading commanded from the health estimate and the model.
+
+    Parameters
+    ----------
+    path : WaypointPath
+        The path; its time-parameterised point is the position reference, and its heading
+        the heading reference while the horizontal plane is fully actuated.
+    model : Vehicle
+        The vehicle model the guidance uses (moment-free direction, turning dynamics); its
+        damping may differ from the plant's, which is the robustness check. Its thruster
+        layout gives ``B``.
+    speed : float, optional
+        Speed through the water [m/s] at which the heading dynamics are predicted while the
+        reference moves horizontally; the path's speed by default.
+
+    Raises
+    ------
+    ParameterError
+        If the model's horizontal DOFs cannot be steered at all (fewer than two independent
+        horizontal DOFs with every thruster working), or a non-positive speed.
+
+    Notes
+    -----
+    While steered, the commanded heading ``psi_c`` obeys the model's own turning dynamics
+    with the position held on the path: ``(I_z - N_rdot) r_dot + d_r(r) r = M(chi - psi_c)``
+    with ``M(beta) = c . tau_h(beta) / (-c_N)`` the unbalanced coupled moment of steady
+    motion at ``speed`` in body direction ``beta`` (:func:`moment_free_direction`), ``chi``
+    the course of the reference's leg, ``d_r(r) = -(N_r + N_rr |r|)``. It settles at
+    ``chi - beta*`` (no yaw moment needed); where the reference does not move horizontally
+    (a vertical leg, a hold, the end) ``M = 0`` and the command holds. This is the heading
+    the remaining thrusters can sustain while the position loop keeps the vehicle on the
+    path: it is the only yaw moment they can make without giving up position.
+    """
+
+    def __init__(self, path: WaypointPath, model: Vehicle, *,
+                 speed: float | None = None) -> None:
+        self.path = path
+        self.model = model
+        self.B = configuration_matrix(model.thrusters)
+        self.speed = float(path.speed if speed is None else speed)
+        if not (math.isfinite(self.speed) and self.speed > 0):
+            raise ParameterError(f"fault-aware guidance: speed: expected a positive speed "
+                                 f"[m/s], got {speed!r}")
+        healthy = horizontal_coupling(self.B, np.ones(model.n_thrusters, bool))
+        if healthy.rank < 2:
+            raise ParameterError(
+                f"fault-aware guidance does not apply to {model.name!r}: with every thruster "
+                f"working its thrusters make only {healthy.rank} independent horizontal "
+                "DOF(s) of X, Y, N; at least 2 are needed to steer")
+        M = mass_matrix(model)
+        self._M = M
+        self._Iz = float(M[5, 5])
+        self._Nr = float(-model.linear_damping[5])
+        self._Nrr = float(-model.quadratic_damping[5])
+        self._cache: dict[bytes, tuple[HorizontalCoupling, list[tuple[float, float]]]] = {}
+        self.reset(model, path.start_time)
+
+    # -- the Guidance protocol -------------------------------------------------------------
+    def reset(self, vehicle: Vehicle, t0: float) -> None:
+        """Start a run: forget the heading command.
+
+        Parameters
+        ----------
+        vehicle : Vehicle
+            The simulated vehicle (its thruster count must match the model's).
+        t0 : float
+            Start time [s].
+        """
+        if vehicle.n_thrusters != self.model.n_thrusters:
+            raise InputError(f"fault-aware guidance: the model has {self.model.n_thrusters} "
+                             f"thrusters, the vehicle {vehicle.name!r} has "
+                             f"{vehicle.n_thrusters}")
+        self._psi_cmd: float | None = None
+        self._r_cmd = 0.0
+        self._t_prev = float(t0)
+        self._course: float | None = None
+        #: ``"path"`` (the path's heading) or ``"steered"`` (commanded from the coupling).
+        self.mode = "path"
+
+    def coupling(self, health: ThrusterHealth) -> tuple[HorizontalCoupling,
+                                                        list[tuple[float, float]]]:
+        """The horizontal coupling of a health state and its moment-free directions (cached).
+
+        Parameters
+        ----------
+        health : ThrusterHealth
+        """
+        key = health.working.tobytes()
+        hit = self._cache.get(key)
+        if hit is None:
+            hc = horizontal_coupling(self.B, health.working)
+            roots = (moment_free_direction(self.model, hc.c, self.speed)
+                     if hc.rank == 2 else [])
+            hit = (hc, roots)
+            self._cache[key] = hit
+        return hit
+
+    def coupled_moment(self, c: NDArray[np.float64], beta: float, speed: float) -> float:
+        """Unbalanced yaw moment of steady motion in body direction ``beta`` [N m].
+
+        ``c . tau_h / (-c_N)``: the moment the thrusters make with the force that motion at
+        ``speed`` [m/s] needs, minus the moment it needs (positive turns to starboard).
+
+        Parameters
+        ----------
+        c : (3,) ndarray
+            Coupling vector with ``c_N < 0`` (:func:`horizontal_coupling`).
+        beta : float
+            Body direction of motion [rad].
+        speed : float
+            [m/s].
+        """
+        nu = speed * np.array([math.cos(beta), math.sin(beta), 0.0, 0.0, 0.0, 0.0])
+        tau = coriolis_from_mass(self._M, nu) @ nu + damping_matrix(self.model, nu) @ nu
+        return float(c @ tau[_H]) / -float(c[2])
+
+    def _leg_course(self, t: float) -> float | None:
+        """Course [rad] of the path's leg at ``t``, None where it has no horizontal motion."""
+        v = self.path.velocity(t)
+        if math.hypot(v[0], v[1]) < 1e-9 * self.speed:
+            return None
+        return math.atan2(v[1], v[0])
+
+    def reference(self, t: float, eta: NDArray[np.float64], nu: NDArray[np.float64],
+                  health: ThrusterHealth) -> NDArray[np.float64]:
+        """Pose reference at one control instant.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        eta : (6,) ndarray
+            Measured pose [m, rad] (its heading starts the command when a fault is declared).
+        nu : (6,) ndarray
+            Measured body velocity [m/s, rad/s] (unused).
+        health : ThrusterHealth
+            Health estimate.
+
+        Returns
+        -------
+        (6,) ndarray
+            ``[x_r, y_r, z_r, 0, 0, psi_c]`` [m, rad].
+        """
+        ref = self.path.eta_ref(t)
+        dt = max(0.0, t - self._t_prev)
+        self._t_prev = t
+        hc, roots = self.coupling(health)
+        if hc.rank != 2 or not roots:
+            self.mode = "path"
+            self._psi_cmd = None
+            return ref
+        self.mode = "steered"
+        if self._psi_cmd is None:
+            # The command starts from the heading the vehicle has when the fault is declared.
+            self._psi_cmd = float(eta[5])
+            self._r_cmd = 0.0
+        chi = self._leg_course(t)
+        if chi is not None:
+            self._course = chi
+        if chi is None or abs(hc.c[2]) <= 1e-9:
+            # No horizontal motion: nothing turns the vehicle and any heading is moment-free.
+            # Yaw independent of the forces (c_N = 0): hold the heading along the course.
+            if chi is not None:
+                target = min((chi - b for b, _ in roots),
+                             key=lambda h: abs(wrap_angle(h - self._psi_cmd)))
+                self._psi_cmd = float(self._psi_cmd + wrap_angle(target - self._psi_cmd))
+            ref[5] = self._psi_cmd
+            return ref
+        # Integrate the model's turning dynamics over dt (semi-implicit Euler, 10 substeps).
+        n_sub = 10
+        h = dt / n_sub
+        psi, r = self._psi_cmd, self._r_cmd
+        for _ in range(n_sub):
+            Mz = self.coupled_moment(hc.c, chi - psi, self.speed)
+            r = (self._Iz * r + h * Mz) / (self._Iz + h * (self._Nr + self._Nrr * abs(r)))
+            psi += h * r
+        self._psi_cmd, self._r_cmd = float(psi), float(r)
+        ref[5] = self._psi_cmd
+        return ref
+
+    def target_heading(self, health: ThrusterHealth, course: float) -> float | None:
+        """Heading [rad] at which motion along ``course`` needs no yaw moment (the stable
+        root), or None if the health state is not steered.
+
+        Parameters
+        ----------
+        health : ThrusterHealth
+        course : float
+            Course over ground [rad], NED.
+        """
+        hc, roots = self.coupling(health)
+        if hc.rank != 2 or not roots:
+            return None
+        stable = [b for b, slope in roots if slope > 0] or [b for b, _ in roots]
+        return float(wrap_angle(course - stable[0]))
