@@ -20,7 +20,7 @@ The physics (derived from the vehicle model, not only from the geometry):
   *move* without yawing, ``beta*`` with ``c^T tau_h(beta*) = 0``, is not the direction it
   can *push* without yawing (``c^T (X, Y, 0) = 0``): for the paper's AUV after T1 and T4
   fail the push direction is 30.4 deg to port of the bow but the motion direction only
-  3.4 deg (surge drag is ten times smaller than sway drag).
+  4.0 deg (surge drag is ten times smaller than sway drag).
 - With ``beta*`` found, the heading command is ``psi_c = chi - beta*`` where ``chi`` is the
   course of the path's current leg (NED). Of the roots of ``c^T tau_h(beta) = 0`` (motion
   "nose first" or "tail first" along the same line) the guidance takes one where the
@@ -30,11 +30,24 @@ The physics (derived from the vehicle model, not only from the geometry):
   that opposes the error (a towed body: the thrusters' common point of action leads). Where
   ``c_N = 0`` (yaw independent, a force direction lost) both roots are equally good and the
   one nearer the current command is kept.
-- Every heading change slides the vehicle sideways: the yaw moment can only come with a
-  force through the thrusters' common point of action (the pivot of the turn). The command
-  therefore turns at a limited rate (:attr:`FaultAwareGuidance.turn_rate`), and the position
-  loop, which the prioritised allocation serves first, keeps the vehicle on the path while
-  it turns.
+- Every heading change slides the vehicle sideways: every yaw moment the two thrusters make
+  comes with a force through their common point of action (the intersection of their lines
+  of action, 0.8 m ahead and 0.47 m to port for T2/T3), so turning *in place* swings the
+  centre about a pivot more than a metre away (about 1.25 m per radian at the paper's
+  damping). The strategy therefore keeps the position first (prioritised allocation,
+  :mod:`auvctl.allocation.prioritized`) and lets the heading turn only by the moment the
+  motion itself produces: with the force held by the position loop, a heading error ``d psi``
+  changes the coupled moment by ``-(d M / d beta) d psi``, a restoring moment at the stable
+  root, so the vehicle turns like a towed body as the path turns. The commanded heading is
+  that turn, predicted from the model (:class:`FaultAwareGuidance`, Notes).
+
+What "commanded" means here, plainly: with two thrusters for ``X, Y, N`` and the position
+served first, no freedom is left for the heading loop's own demand; the thrusters turn the
+vehicle only through the force the motion needs. The command is the heading profile that
+force produces according to the model, so the heading is *predicted and held to a plan*
+(and a deviation from the plan is a model error or a disturbance, which the strategy's
+metrics report), not lost. Where yaw is independent of the forces (``c_N = 0``) the
+allocation's last level does serve the heading demand and the command is tracked directly.
 
 When the working thrusters make ``X, Y, N`` independently (no fault, or one horizontal
 fault on the paper's AUV) the guidance returns the path's reference unchanged, so a run
@@ -68,7 +81,11 @@ from .params import Vehicle
 from .vehicle import configuration_matrix, coriolis_from_mass, damping_matrix, mass_matrix
 
 __all__ = ["FaultAwareGuidance", "HorizontalCoupling", "horizontal_coupling",
-           "moment_free_direction"]
+           "moment_free_direction", "GUIDANCE_NAMES", "make_guidance", "scale_damping"]
+
+#: Guidance laws a scenario can name: ``"path"`` (the path's own reference, constant heading)
+#: and ``"fault-aware"`` (:class:`FaultAwareGuidance`).
+GUIDANCE_NAMES: tuple[str, ...] = ("path", "fault-aware")
 
 _H = [0, 1, 5]  # rows X, Y, N of tau
 
@@ -376,3 +393,60 @@ class FaultAwareGuidance:
             return None
         stable = [b for b, slope in roots if slope > 0] or [b for b, _ in roots]
         return float(wrap_angle(course - stable[0]))
+
+
+def scale_damping(vehicle: Vehicle, factors: ArrayLike) -> Vehicle:
+    """A copy of ``vehicle`` with each DOF's linear and quadratic damping scaled.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    factors : (6,) array_like
+        Factors on ``Xu, Yv, Zw, Kp, Mq, Nr`` and ``Xuu, ..., Nrr`` [-], > 0.
+
+    Raises
+    ------
+    ParameterError
+        Unless 6 positive finite factors.
+    """
+    from dataclasses import replace
+
+    f = np.asarray(factors, dtype=float)
+    if f.shape != (6,) or not np.all(np.isfinite(f)) or np.any(f <= 0):
+        raise ParameterError(f"damping_scale: expected 6 positive factors for X, Y, Z, K, M, "
+                             f"N, got {np.asarray(factors).tolist()}")
+    return replace(vehicle, linear_damping=vehicle.linear_damping * f,
+                   quadratic_damping=vehicle.quadratic_damping * f)
+
+
+def make_guidance(name: str, path: WaypointPath, vehicle: Vehicle, *,
+                  damping_scale: ArrayLike | None = None, speed: float | None = None
+                  ) -> FaultAwareGuidance | None:
+    """Build a guidance law by name (None for ``"path"``: the simulation's fast path).
+
+    Parameters
+    ----------
+    name : {"path", "fault-aware"}
+    path : WaypointPath
+    vehicle : Vehicle
+        The vehicle; the guidance's model is this vehicle with ``damping_scale`` applied.
+    damping_scale : (6,) array_like, optional
+        Error of the guidance's model damping, per DOF (1 = exact).
+    speed : float, optional
+        See :class:`FaultAwareGuidance`.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name, or a vehicle where the fault-aware guidance does not apply.
+    """
+    if name == "path":
+        if damping_scale is not None or speed is not None:
+            raise ParameterError("guidance 'path' takes no options (damping_scale and speed "
+                                 "are options of 'fault-aware')")
+        return None
+    if name == "fault-aware":
+        model = vehicle if damping_scale is None else scale_damping(vehicle, damping_scale)
+        return FaultAwareGuidance(path, model, speed=speed)
+    raise ParameterError(f"unknown guidance {name!r}; expected one of "
+                         f"{', '.join(GUIDANCE_NAMES)}")

@@ -36,6 +36,10 @@ Layout (every key but ``name``, ``vehicle``, ``duration`` and ``path.waypoints``
     name = "pinv"                   # pinv, pinv-scaled, closed-form, qp, fast-qp
     # any other key is passed to the allocator (e.g. dof_weights = [1, 1, 1, 1, 1, 0.1])
 
+    [guidance]                      # optional; default "path"
+    name = "fault-aware"            # path, or fault-aware (auvctl.guidance_fault_aware)
+    damping_scale = [1, 1, 1, 1, 1, 1]   # error of the guidance's model damping (1 = exact)
+
     [simulation]
     control_rate = 10.0             # [Hz]
     substeps = 2                    # RK4 steps per control interval
@@ -123,6 +127,10 @@ class Scenario:
         Where the scenario was read from (``""`` if built in code).
     overrides : tuple of str
         The ``key=value`` overrides applied.
+    guidance : str
+        ``"path"`` or ``"fault-aware"`` (:data:`auvctl.guidance_fault_aware.GUIDANCE_NAMES`).
+    guidance_options : dict
+        Options of :func:`auvctl.guidance_fault_aware.make_guidance`.
     """
 
     name: str
@@ -141,6 +149,24 @@ class Scenario:
     source: str = ""
     file: str = ""
     overrides: tuple[str, ...] = ()
+    guidance: str = "path"
+    guidance_options: Mapping[str, Any] = field(default_factory=dict)
+
+    def make_guidance(self) -> Any:
+        """Build the scenario's guidance law (None for ``"path"``).
+
+        Raises
+        ------
+        ParameterError
+            If the guidance does not apply to the vehicle.
+        """
+        from .guidance_fault_aware import make_guidance
+
+        try:
+            return make_guidance(self.guidance, self.path, self.vehicle,
+                                 **dict(self.guidance_options))
+        except ParameterError as exc:
+            raise ParameterError(f"{self.file or self.name}: guidance: {exc}") from exc
 
     def make_allocator(self) -> Allocator:
         """Build the scenario's allocator for its vehicle.
@@ -182,6 +208,8 @@ class Scenario:
                 "scenario_description": self.description, "overrides": list(self.overrides),
                 "allocator_options": dict(self.allocator_options)}
         meta.update(kwargs.pop("metadata", {}))
+        if "guidance" not in kwargs:
+            kwargs["guidance"] = self.make_guidance()
         return simulate(
             self.vehicle, self.path, alloc, duration=self.duration, gains=self.gains,
             faults=self.faults, ocean_current=self.ocean_current, options=self.options,
@@ -376,6 +404,17 @@ def parse_scenario(
     allocator_options = {k: at.raw(k) for k in list(at.keys()) if k != "name"}
     at.finish()
 
+    gt = top.table("guidance", {})
+    from .guidance_fault_aware import GUIDANCE_NAMES
+
+    guidance = gt.string("name", "path", choices=GUIDANCE_NAMES)
+    guidance_options: dict[str, Any] = {}
+    if gt.has("damping_scale"):
+        guidance_options["damping_scale"] = gt.vector("damping_scale", 6, positive=True)
+    if gt.has("speed"):
+        guidance_options["speed"] = gt.number("speed", positive=True)
+    gt.finish()
+
     st = top.table("simulation", {})
     so = SimulationOptions()
     options = SimulationOptions(
@@ -422,10 +461,12 @@ def parse_scenario(
             raise ParameterError(f"{entry.where('kind')}: {exc}") from exc
     top.finish()
 
-    return Scenario(
+    scenario = Scenario(
         name=name, description=description, source=source, vehicle=vehicle, path=path,
         duration=duration, gains=gains, allocator=allocator,
         allocator_options=allocator_options, faults=FaultSchedule(tuple(faults)),
         ocean_current=current, options=options, eta0=eta0, nu0=nu0, file=file,
-        overrides=overrides,
+        overrides=overrides, guidance=guidance, guidance_options=guidance_options,
     )
+    scenario.make_guidance()  # a guidance that does not apply to the vehicle fails here
+    return scenario
