@@ -33,6 +33,11 @@ Layout (units in brackets; every key but ``name`` and ``scenario`` is optional):
                                            # thruster coefficients about the model [-]
     detection_delays = [0.0]               # oracle: fault to allocator reconfiguration [s]
     health = ["oracle"]                    # "oracle" (the paper's) or "detector"
+    strategies = ["paper-pinv", "fault-aware"]   # instead of allocators: allocator and
+                                           # guidance together (auvctl.strategy.STRATEGIES)
+    settings = [{label = "v_max 0.1", set = ["controller.v_max=0.1"]}]
+                                           # swept settings: each a label and overrides of
+                                           # the base scenario (as `set`), one run each
 
     [detector]                             # health = "detector": auvctl.detection settings
     sensors = "current+speed"              # and any other DetectorSettings field
@@ -42,6 +47,9 @@ Layout (units in brackets; every key but ``name`` and ``scenario`` is optional):
     [success]
     final_error = 0.5                      # reached the end: final position error <= [m]
     max_error = 2.0                        # and max position error after the fault <= [m]
+    max_cross_track = 0.5                  # optional: and max distance to the path <= [m]
+    max_heading_deviation = 0.5            # optional: and max |heading - its command| after
+                                           # the fault <= [rad]
 
 Running (:func:`run_campaign`): in parallel over local processes
 (:class:`concurrent.futures.ProcessPoolExecutor`) by default, or on a Dask distributed
@@ -104,9 +112,10 @@ HEALTH_MODES = ("oracle", "detector")
 COLUMNS: tuple[str, ...] = (
     "run_id", "index", "seed", "fault_set", "n_faults", "fault_time_s", "fault_kind",
     "allocator", "health", "detection_delay_s", "current_north_m_s", "current_east_m_s",
-    "current_down_m_s", "parameter_uncertainty",
+    "current_down_m_s", "parameter_uncertainty", "strategy", "setting",
     "status", "error", "success", "final_position_error_m", "max_position_error_m",
     "max_position_error_after_fault_m", "rms_position_error_m", "max_abs_heading_error_rad",
+    "max_cross_track_m", "max_heading_deviation_after_fault_rad",
     "saturated_time_s", "energy_J", "detections", "first_detection_delay_s",
     "missed_detections", "false_alarms", "wall_time_s",
 )
@@ -393,6 +402,29 @@ def parse_campaign(data: dict[str, Any], source_name: str = "<campaign>",
     ft.finish()
 
     ax = top.table("axes", {})
+    from .strategy import STRATEGIES
+
+    strategies = _nonempty_list(ax, "strategies", [None])
+    if ax.has("strategies") and ax.has("allocators"):
+        raise ParameterError(f"{ax.where('strategies')}: give allocators or strategies, not "
+                             "both (a strategy names its allocator)")
+    for i, sname in enumerate(strategies):
+        if sname is not None and sname not in STRATEGIES:
+            raise ax.error(f"strategies[{i}]", "one of " + ", ".join(map(repr, STRATEGIES)),
+                           sname)
+    settings: list[dict[str, Any]] = [{"label": "", "set": []}]
+    if ax.has("settings"):
+        settings = []
+        for i, entry in enumerate(_nonempty_list(ax, "settings", None)):
+            if not isinstance(entry, dict):
+                raise ax.error(f"settings[{i}]", "a table {label = '...', set = [...]}", entry)
+            sr = TableReader(entry, source_name, f"axes.settings[{i}]")
+            label = sr.string("label")
+            sets_ = sr.raw("set")
+            if not isinstance(sets_, list) or not all(isinstance(o, str) for o in sets_):
+                raise sr.error("set", "a list of 'key=value' strings", sets_)
+            sr.finish()
+            settings.append({"label": label, "set": list(sets_)})
     allocators = _nonempty_list(ax, "allocators", [base.allocator])
     for i, a in enumerate(allocators):
         if a not in ALLOCATOR_NAMES:
@@ -436,27 +468,40 @@ def parse_campaign(data: dict[str, Any], source_name: str = "<campaign>",
 
     st = top.table("success", {})
     success = {"final_error": st.number("final_error", 0.5, positive=True),
-               "max_error": st.number("max_error", 2.0, positive=True)}
+               "max_error": st.number("max_error", 2.0, positive=True),
+               "max_cross_track": st.number("max_cross_track", None, positive=True),
+               "max_heading_deviation": st.number("max_heading_deviation", None,
+                                                  positive=True)}
     st.finish()
     top.finish()
 
     # Expand.
-    def make_inputs(fs, tm, kind, alloc, hm, delay, cur, unc) -> dict:
+    def make_inputs(fs, tm, kind, alloc, hm, delay, cur, unc, strat=None,
+                    setting=settings[0]) -> dict:
         k, opts, label = kind
-        return {"fault_set": list(fs), "fault_time_s": float(tm) if fs else None,
-                "kind": k if fs else None, "kind_options": dict(opts) if fs else {},
-                "fault_kind": label if fs else "", "allocator": alloc, "health": hm,
-                "detection_delay_s": float(delay) if hm == "oracle" and fs else None,
-                "ocean_current": [float(x) for x in cur],
-                "parameter_uncertainty": float(unc)}
+        if strat is not None:
+            alloc = STRATEGIES[strat].allocator["name"]
+        inp = {"fault_set": list(fs), "fault_time_s": float(tm) if fs else None,
+               "kind": k if fs else None, "kind_options": dict(opts) if fs else {},
+               "fault_kind": label if fs else "", "allocator": alloc, "health": hm,
+               "detection_delay_s": float(delay) if hm == "oracle" and fs else None,
+               "ocean_current": [float(x) for x in cur],
+               "parameter_uncertainty": float(unc)}
+        # Only campaigns that use them carry the new keys, so older run ids stay the same.
+        if strat is not None:
+            inp["strategy"] = strat
+        if setting["label"] or setting["set"]:
+            inp["setting"], inp["set"] = setting["label"], list(setting["set"])
+        return inp
 
     combos: list[dict] = []
     if mode == "grid":
         seen: set[str] = set()
-        for fs, tm, kind, alloc, hm, delay, cur, unc in itertools.product(
-                sets, times or [None], kinds, allocators, health, delays, currents, uncert):
+        for fs, tm, kind, alloc, hm, delay, cur, unc, strat, setting in itertools.product(
+                sets, times or [None], kinds, allocators, health, delays, currents, uncert,
+                strategies, settings):
             inp = make_inputs(fs, tm if tm is not None else 0.0, kind, alloc, hm, delay, cur,
-                              unc)
+                              unc, strat, setting)
             key = json.dumps(inp, sort_keys=True)
             if key not in seen:  # detector runs ignore the delay; fault-free runs the rest
                 seen.add(key)
@@ -471,7 +516,7 @@ def parse_campaign(data: dict[str, Any], source_name: str = "<campaign>",
             tm = (float(rng.uniform(*time_range)) if time_range else pick(times or [0.0]))
             combos.append(make_inputs(pick(sets), tm, pick(kinds), pick(allocators),
                                       pick(health), pick(delays), pick(currents),
-                                      pick(uncert)))
+                                      pick(uncert), pick(strategies), pick(settings)))
 
     runs = []
     base_dir_s = str(scen_path.parent)
@@ -501,10 +546,15 @@ def _is_number(v: Any) -> bool:
 # ---------------------------------------------------------------------------------------
 def _build_scenario(spec: RunSpec):
     """The run's scenario (faults, allocator, current replaced); validates the inputs."""
-    from .scenario import parse_scenario
+    from .scenario import apply_overrides, parse_scenario
 
     inp = spec.inputs
     doc = copy.deepcopy(spec.scenario)
+    if inp.get("set"):
+        try:
+            doc = apply_overrides(doc, inp["set"])
+        except ParameterError as exc:
+            raise ParameterError(f"{spec.source}: setting {inp['setting']!r}: {exc}") from exc
     faults = []
     for j, name in enumerate(inp["fault_set"]):
         entry = {"thruster": name, "time": inp["fault_time_s"] + j * spec.stagger,
@@ -513,7 +563,14 @@ def _build_scenario(spec: RunSpec):
             entry["detection_delay"] = inp["detection_delay_s"]
         faults.append(entry)
     doc["faults"] = faults
-    doc["allocator"] = {"name": inp["allocator"]}
+    if inp.get("strategy"):
+        from .strategy import STRATEGIES
+
+        strat = STRATEGIES[inp["strategy"]]
+        doc["allocator"] = copy.deepcopy(strat.allocator)
+        doc["guidance"] = copy.deepcopy(strat.guidance)
+    elif doc.get("allocator", {}).get("name") != inp["allocator"]:
+        doc["allocator"] = {"name": inp["allocator"]}
     doc.setdefault("environment", {})["current"] = inp["ocean_current"]
     try:
         return parse_scenario(doc, source_name=f"{spec.source} run {spec.run_id}",
@@ -585,6 +642,7 @@ def _empty_row(spec: RunSpec) -> dict[str, Any]:
         "detection_delay_s": inp["detection_delay_s"], "current_north_m_s": cur[0],
         "current_east_m_s": cur[1], "current_down_m_s": cur[2],
         "parameter_uncertainty": inp["parameter_uncertainty"], "error": "",
+        "strategy": inp.get("strategy") or "", "setting": inp.get("setting", ""),
     })
     return row
 
@@ -641,13 +699,16 @@ def _simulate_run(spec: RunSpec) -> dict[str, Any]:
         "max_abs_heading_error_rad": met["max_abs_heading_error_rad"],
         "saturated_time_s": met["saturated_time_s"],
         "energy_J": met["energy_J"],
+        "max_cross_track_m": met.get("max_cross_track_m"),
     }
     t_fault = inp["fault_time_s"] if inp["fault_set"] else None
     if t_fault is not None and t_fault < result.t[-1]:
-        out["max_position_error_after_fault_m"] = result.window(
-            t_fault, float(result.t[-1])).metrics()["max_position_error_norm_m"]
+        after = result.window(t_fault, float(result.t[-1])).metrics()
+        out["max_position_error_after_fault_m"] = after["max_position_error_norm_m"]
+        out["max_heading_deviation_after_fault_rad"] = after["max_abs_heading_error_rad"]
     else:
         out["max_position_error_after_fault_m"] = out["max_position_error_m"]
+        out["max_heading_deviation_after_fault_rad"] = out["max_abs_heading_error_rad"]
     if estimator is not None:
         names = scenario.vehicle.thruster_names
         faulty = {scenario.vehicle.thruster_index(n): inp["fault_time_s"] + j * spec.stagger
@@ -663,9 +724,14 @@ def _simulate_run(spec: RunSpec) -> dict[str, Any]:
         out["false_alarms"] = len(dets) - len(true)
     else:
         out["detections"] = ""
-    out["success"] = bool(out["final_position_error_m"] <= spec.success["final_error"]
-                          and out["max_position_error_after_fault_m"]
-                          <= spec.success["max_error"])
+    ok = (out["final_position_error_m"] <= spec.success["final_error"]
+          and out["max_position_error_after_fault_m"] <= spec.success["max_error"])
+    if spec.success.get("max_cross_track") is not None:
+        ok = ok and out["max_cross_track_m"] <= spec.success["max_cross_track"]
+    if spec.success.get("max_heading_deviation") is not None:
+        ok = ok and (out["max_heading_deviation_after_fault_rad"]
+                     <= spec.success["max_heading_deviation"])
+    out["success"] = bool(ok)
     return out
 
 
@@ -1017,7 +1083,7 @@ def write_table(rows: Sequence[dict], stem: str | Path) -> list[Path]:
 
 _INT_COLUMNS = {"index", "seed", "n_faults", "missed_detections", "false_alarms"}
 _STR_COLUMNS = {"run_id", "fault_set", "fault_kind", "allocator", "health", "status", "error",
-                "detections"}
+                "detections", "strategy", "setting"}
 
 
 def read_table(path: str | Path) -> list[dict]:

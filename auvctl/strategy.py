@@ -1,0 +1,79 @@
+"""Fault-tolerance strategies: an allocator and a guidance law, named together.
+
+A *strategy* is what a user picks to keep a mission going after faults: how the force
+demand is split among the working thrusters, and where the reference comes from. The
+registry :data:`STRATEGIES` names the ones the fault-tolerance map compares; each entry
+gives the scenario tables (``[allocator]``, ``[guidance]``) it stands for, so a campaign or a
+scenario override can apply it.
+
+========================  ===============================================================
+name                      allocator, guidance
+========================  ===============================================================
+``"paper-pinv"``          the paper's clipped pseudo-inverse (Eq. 18), the path's heading
+``"bounded-qp"``          bounded least-squares QP (DAQP), the path's heading
+``"prioritized-qp"``      lexicographic QP (depth/attitude, then position, then heading)
+``"fault-aware"``         the prioritised QP and the fault-aware guidance (heading
+                          commanded from the remaining thrusters and the model)
+========================  ===============================================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from .exceptions import ParameterError
+
+__all__ = ["Strategy", "STRATEGIES", "get_strategy"]
+
+
+@dataclass(frozen=True)
+class Strategy:
+    """One fault-tolerance strategy.
+
+    Attributes
+    ----------
+    name : str
+    description : str
+    allocator : dict
+        The scenario's ``[allocator]`` table (``name`` and options).
+    guidance : dict
+        The scenario's ``[guidance]`` table.
+    """
+
+    name: str
+    description: str
+    allocator: dict[str, Any] = field(default_factory=dict)
+    guidance: dict[str, Any] = field(default_factory=dict)
+
+
+_LEVELS = [["Z", "K", "M"], ["X", "Y"], ["N"]]
+
+#: The strategies, by name (see the module docstring).
+STRATEGIES: dict[str, Strategy] = {s.name: s for s in (
+    Strategy("paper-pinv", "the paper's clipped pseudo-inverse (Eq. 18), constant heading",
+             {"name": "pinv"}, {"name": "path"}),
+    Strategy("bounded-qp", "bounded least-squares QP (DAQP), constant heading",
+             {"name": "fast-qp"}, {"name": "path"}),
+    Strategy("prioritized-qp", "lexicographic QP: depth/attitude, position, heading; "
+             "constant heading reference", {"name": "prioritized-qp", "levels": _LEVELS},
+             {"name": "path"}),
+    Strategy("fault-aware", "lexicographic QP and the fault-aware guidance (heading "
+             "commanded from the remaining thrusters and the model)",
+             {"name": "prioritized-qp", "levels": _LEVELS}, {"name": "fault-aware"}),
+)}
+
+
+def get_strategy(name: str) -> Strategy:
+    """The strategy called ``name``.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name.
+    """
+    try:
+        return STRATEGIES[name]
+    except KeyError:
+        raise ParameterError(f"unknown strategy {name!r}; expected one of "
+                             f"{', '.join(STRATEGIES)}") from None
