@@ -115,7 +115,8 @@ COLUMNS: tuple[str, ...] = (
     "current_down_m_s", "parameter_uncertainty", "strategy", "setting",
     "status", "error", "success", "final_position_error_m", "max_position_error_m",
     "max_position_error_after_fault_m", "rms_position_error_m", "max_abs_heading_error_rad",
-    "max_cross_track_m", "max_heading_deviation_after_fault_rad",
+    "max_cross_track_m", "max_heading_deviation_after_fault_rad", "max_abs_error_x_m",
+    "max_abs_error_y_m", "max_abs_error_z_m",
     "saturated_time_s", "energy_J", "detections", "first_detection_delay_s",
     "missed_detections", "false_alarms", "wall_time_s",
 )
@@ -700,6 +701,7 @@ def _simulate_run(spec: RunSpec) -> dict[str, Any]:
         "saturated_time_s": met["saturated_time_s"],
         "energy_J": met["energy_J"],
         "max_cross_track_m": met.get("max_cross_track_m"),
+        **{f"max_abs_error_{a}_m": met["max_abs_error_m"][a] for a in "xyz"},
     }
     t_fault = inp["fault_time_s"] if inp["fault_set"] else None
     if t_fault is not None and t_fault < result.t[-1]:

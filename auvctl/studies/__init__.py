@@ -128,6 +128,8 @@ STUDIES: list[str] = [
     "paper_cases",
     "detection",
     "campaign",
+    "fault_tolerance",
+    "fault_map",
 ]
 
 

@@ -1,0 +1,162 @@
+"""Figures of the fault-tolerant strategies: heading profile, the Case 2 sweep, the map."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ..envelopes import PaperEnvelope
+from ..results import SimulationResult
+from ._style import style
+
+__all__ = ["heading_profile_plot", "sweep_tradeoff_plot", "fault_map_plot"]
+
+
+def heading_profile_plot(runs: Mapping[str, SimulationResult], fault_time: float | None = None,
+                         fig: plt.Figure | None = None) -> plt.Figure:
+    """Heading against its command, and the cross-track error, for one or more runs.
+
+    Parameters
+    ----------
+    runs : mapping of str to SimulationResult
+        Label -> run; the first one's command is drawn dashed, every run's heading solid.
+    fault_time : float, optional
+        Time from which the horizontal plane is under-actuated [s] (a vertical line).
+    fig : matplotlib.figure.Figure, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    with style():
+        if fig is None:
+            fig = plt.figure(figsize=(8.0, 6.2))
+        ax1, ax2, ax3 = fig.subplots(3, 1, sharex=True)
+        for i, (label, r) in enumerate(runs.items()):
+            color = plt.get_cmap("tab10")(i)
+            ax1.plot(r.t, np.unwrap(r.eta[:, 5]), color=color, label=f"{label}: heading")
+            ax1.plot(r.t, np.unwrap(r.eta_ref[:, 5]), color=color, ls="--", lw=1.0,
+                     label=f"{label}: command")
+            ax2.plot(r.t, r.error()[:, 5], color=color, label=label)
+            ax3.plot(r.t, r.cross_track_error(), color=color, label=label)
+        for ax in (ax1, ax2, ax3):
+            if fault_time is not None:
+                ax.axvline(fault_time, color="0.5", lw=0.8, ls=":")
+        ax1.set_ylabel("heading [rad]")
+        ax1.legend(fontsize=7, ncol=2)
+        ax2.set_ylabel("heading - command [rad]")
+        ax2.axhspan(-0.08, 0.08, color="tab:green", alpha=0.08, lw=0)
+        ax3.set_ylabel("cross-track [m]")
+        ax3.axhline(0.1, color="tab:red", lw=0.8, ls="--")
+        ax3.set_xlabel("time [s]")
+        fig.align_ylabels()
+    return fig
+
+
+def sweep_tradeoff_plot(rows: Sequence[Mapping], envelope: PaperEnvelope,
+                        extra: Sequence[tuple[str, float, float]] = (),
+                        ax: plt.Axes | None = None) -> plt.Axes:
+    """Max heading error against max position error, one point per setting.
+
+    Parameters
+    ----------
+    rows : sequence of mapping
+        Campaign rows with ``setting``, ``max_abs_heading_error_rad`` and
+        ``max_abs_error_{x,y,z}_m``; the position error drawn is the largest of the three.
+    envelope : PaperEnvelope
+        The paper's Fig. 12: the box of heading bound x largest position-axis bound.
+    extra : sequence of (label, position, heading)
+        More points (e.g. the fault-aware strategy), drawn as stars.
+    ax : matplotlib.axes.Axes, optional
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    with style():
+        if ax is None:
+            _, ax = plt.subplots(figsize=(8.0, 5.6))
+        pos_bound = max(envelope.bound(a) for a in "xyz")
+        psi_bound = envelope.bound("psi")
+        ax.add_patch(plt.Rectangle((1e-3, 1e-4), pos_bound - 1e-3, psi_bound - 1e-4,
+                                   color="tab:green", alpha=0.12, lw=0))
+        ax.plot([pos_bound, pos_bound], [1e-4, psi_bound], color="tab:green", lw=1)
+        ax.plot([1e-3, pos_bound], [psi_bound, psi_bound], color="tab:green", lw=1,
+                label=f"{envelope.figure} axis ranges (heading ±{psi_bound:g} rad, "
+                      f"position ±{pos_bound:g} m)")
+        for i, r in enumerate(rows):
+            pos = max(r[f"max_abs_error_{a}_m"] for a in "xyz")
+            psi = max(r["max_abs_heading_error_rad"], 1e-4)
+            ax.plot(pos, psi, "o", color=plt.get_cmap("tab20")(i % 20),
+                    label=r["setting"] or "base")
+        for label, pos, psi in extra:
+            ax.plot(pos, max(psi, 1e-4), "*", ms=13, color="k", label=label)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("max |position error| over x, y, z [m]")
+        ax.set_ylabel("max |heading error| [rad]")
+        ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    return ax
+
+
+def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
+                   fig: plt.Figure | None = None, title: str = "") -> plt.Figure:
+    """Heat map per fault set and strategy: cross-track, final error, heading, pass/fail.
+
+    Parameters
+    ----------
+    rows : sequence of mapping
+        Campaign rows with ``fault_set``, ``strategy``, ``max_cross_track_m``,
+        ``final_position_error_m``, ``max_heading_deviation_after_fault_rad``, ``success``.
+    strategies : sequence of str
+        Column order.
+    fig : matplotlib.figure.Figure, optional
+    title : str
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    sets = []
+    for r in rows:
+        if r["fault_set"] not in sets:
+            sets.append(r["fault_set"])
+    index = {(r["fault_set"], r["strategy"]): r for r in rows}
+    metrics = [("max_cross_track_m", "max cross-track [m]"),
+               ("final_position_error_m", "final error [m]"),
+               ("max_heading_deviation_after_fault_rad", "max |heading - command| [rad]")]
+    with style():
+        if fig is None:
+            fig = plt.figure(figsize=(11.0, 0.28 * len(sets) + 2.2))
+        axes = fig.subplots(1, 4, sharey=True)
+        for ax, (key, label) in zip(axes[:3], metrics, strict=True):
+            data = np.full((len(sets), len(strategies)), np.nan)
+            for i, fs in enumerate(sets):
+                for j, s in enumerate(strategies):
+                    r = index.get((fs, s))
+                    if r is not None and r.get("status") == "ok" and r.get(key) is not None:
+                        data[i, j] = r[key]
+            shown = np.log10(np.clip(data, 1e-4, None))
+            im = ax.imshow(shown, aspect="auto", cmap="viridis", vmin=-4, vmax=1)
+            ax.set_title(label, fontsize=9)
+            cb = fig.colorbar(im, ax=ax, fraction=0.05, pad=0.02)
+            cb.set_label("log10", fontsize=7)
+            cb.ax.tick_params(labelsize=7)
+        ok = np.zeros((len(sets), len(strategies)))
+        for i, fs in enumerate(sets):
+            for j, s in enumerate(strategies):
+                r = index.get((fs, s))
+                ok[i, j] = np.nan if r is None else float(bool(r.get("success")))
+        axes[3].imshow(ok, aspect="auto", cmap="RdYlGn", vmin=0, vmax=1)
+        axes[3].set_title("pass (green) / fail (red)", fontsize=9)
+        for ax in axes:
+            ax.set_xticks(range(len(strategies)))
+            ax.set_xticklabels(strategies, rotation=40, ha="right", fontsize=7)
+            ax.grid(False)
+        axes[0].set_yticks(range(len(sets)))
+        axes[0].set_yticklabels(sets, fontsize=7)
+        if title:
+            fig.suptitle(title, fontsize=10)
+    return fig

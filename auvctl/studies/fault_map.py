@@ -1,0 +1,138 @@
+"""Study: the fault-tolerance map -- every set of at most two failed thrusters of the paper's
+AUV and of the BlueROV2 Heavy, flown with each strategy."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..campaign import parse_campaign, run_campaign
+from ..config import read_toml, resolve_file
+from ..controller import ControllerGains
+from ..linear.loop import linearize_loop, loop_margins_table
+from ..params import load_vehicle
+from ..plotting._style import save_figure
+from ..plotting.fault_tolerance import fault_map_plot
+from ..scenario import load_scenario
+from ..strategy import STRATEGIES
+from ..tables import Table
+from . import FigureOut, StudyResult, TableOut
+
+__all__ = ["TITLE", "run", "CAMPAIGNS", "map_table"]
+
+TITLE = "Fault-tolerance map: which faults each strategy survives"
+
+#: The built-in campaigns of the map, one per vehicle.
+CAMPAIGNS = ("fault-map-paper", "fault-map-bluerov2")
+
+#: Fault sets of the quick version (per campaign).
+_QUICK_SETS = {"fault-map-paper": [["T4"], ["T1", "T4"], ["T3", "T4"], ["T5", "T6"]],
+               "fault-map-bluerov2": [["T1"], ["T1", "T2"], ["T1", "T3"], ["T5", "T6"]]}
+
+
+def map_table(rows: list[dict], strategies: list[str], caption: str) -> Table:
+    """One row per fault set: each strategy's cross-track, final error, heading, pass.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Campaign rows.
+    strategies : list of str
+        Column order.
+    caption : str
+    """
+    cols = ["fault set"]
+    for s in strategies:
+        cols += [f"{s}: cross-track [m]", f"{s}: final [m]", f"{s}: heading dev. [rad]",
+                 f"{s}: pass"]
+    index = {(r["fault_set"], r["strategy"]): r for r in rows}
+    sets = list(dict.fromkeys(r["fault_set"] for r in rows))
+    table = Table(cols, caption=caption)
+    for fs in sets:
+        cells: list = [fs]
+        for s in strategies:
+            r = index.get((fs, s))
+            if r is None or r["status"] != "ok":
+                cells += [None, None, None, "error" if r is not None else ""]
+                continue
+            cells += [r["max_cross_track_m"], r["final_position_error_m"],
+                      r["max_heading_deviation_after_fault_rad"],
+                      "pass" if r["success"] else "fail"]
+        table.add_row(cells)
+    return table
+
+
+def _gains_table() -> Table:
+    """The BlueROV2 mission's gains against the paper's: margins at 10 Hz (linear loop)."""
+    v = load_vehicle("bluerov2-heavy")
+    mission = load_scenario("bluerov2-mission").gains
+    rows = []
+    for label, g in (("paper's (k_v = k_w = 1000)", ControllerGains()),
+                     (f"mission's (k_v = {mission.k_v:g}, k_w = {mission.k_w:g})", mission)):
+        loop = linearize_loop(v, gains=g)
+        t = loop_margins_table(loop, period=0.1)
+        for r in t.rows:
+            rows.append([label, r[0], r[2], r[4], r[7]])
+    return Table(["gains", "loop", "gain margin [-]", "phase margin [deg]",
+                  "delay margin [s]"],
+                 caption="BlueROV2 Heavy at hover, each loop broken at the plant input with "
+                         "the others closed, 10 Hz zero-order hold and thruster lag "
+                         "(auvctl.linear): the paper's gains are unstable on this 13.5 kg "
+                         "vehicle (gain margins below 1); the mission's are chosen for gain "
+                         "margin >= 2.5 and phase margin >= 60 deg in every loop.",
+                 rows=rows)
+
+
+def run(out: Path, quick: bool = False) -> StudyResult:
+    """Run both map campaigns and draw the heat maps.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        Folder to write into (exists).
+    quick : bool, default False
+        Four fault sets per vehicle instead of 21 and 36.
+
+    Returns
+    -------
+    StudyResult
+    """
+    result = StudyResult(
+        key="fault_map", title=TITLE,
+        intro="Every set of at most two failed thrusters (21 for the paper's AUV, 36 for the "
+              "BlueROV2 Heavy), each flown with four strategies: the paper's pseudo-inverse, "
+              "the bounded QP, the prioritised QP and the fault-aware guidance with the "
+              "prioritised QP. Pass = every criterion of the campaign file's [success] table "
+              "(paper's AUV: cross-track <= 0.1 m, final error <= 0.01 m, heading within "
+              "0.08 rad of its command after the fault; BlueROV2: 0.3 m, 0.1 m, 0.08 rad).")
+    strategies = list(STRATEGIES)
+    gains = _gains_table()
+    gains.save(out / "bluerov2_gains")
+    result.tables.append(TableOut("bluerov2_gains", gains))
+    for name in CAMPAIGNS:
+        path = resolve_file("campaigns", name)
+        doc = read_toml(path)
+        if quick:
+            doc["faults"] = {"sets": _QUICK_SETS[name], "times": doc["faults"]["times"],
+                             "kinds": doc["faults"]["kinds"]}
+        camp = parse_campaign(doc, path.name + (" (quick)" if quick else ""), path.parent,
+                              str(path))
+        res = run_campaign(camp, out / name, overwrite=True)
+        rows = list(res.rows)
+        vehicle = "paper's AUV" if name.endswith("paper") else "BlueROV2 Heavy"
+        fig = fault_map_plot(rows, strategies, title=f"{vehicle}: {camp.description}")
+        save_figure(fig, out / f"{name}_heatmap")
+        n_sets = len({r["fault_set"] for r in rows})
+        passed = {s: sum(bool(r["success"]) for r in rows if r["strategy"] == s)
+                  for s in strategies}
+        result.figures.append(FigureOut(
+            f"{name}_heatmap", f"{vehicle}, {n_sets} fault sets: max cross-track, final error "
+            "and max heading deviation from its command (log scale), and pass/fail. Passed: "
+            + ", ".join(f"{s} {passed[s]}/{n_sets}" for s in strategies) + "."))
+        table = map_table(rows, strategies, f"{vehicle}: per fault set and strategy")
+        table.save(out / f"{name}_table")
+        result.tables.append(TableOut(f"{name}_table", table))
+        failed = [r for r in rows if r["status"] != "ok"]
+        if failed:
+            result.intro += (f" {vehicle}: {len(failed)} runs stopped with an error (listed "
+                             "in the table as 'error').")
+    return result

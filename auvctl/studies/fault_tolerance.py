@@ -1,0 +1,292 @@
+"""Study: Case 2 done right -- the paper's envelopes, why its heading stays small, and a
+strategy that keeps the mission (prioritised allocation and fault-aware guidance)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..allocation import make_allocator
+from ..campaign import parse_campaign, run_campaign
+from ..config import read_toml, resolve_file
+from ..envelopes import compare_to_envelope, load_paper_envelopes
+from ..guidance_fault_aware import FaultAwareGuidance, scale_damping
+from ..health import ThrusterHealth
+from ..params import load_vehicle
+from ..plotting._style import save_figure
+from ..plotting.fault_tolerance import heading_profile_plot, sweep_tradeoff_plot
+from ..results import SimulationResult
+from ..scenario import load_scenario
+from ..tables import Table
+from . import Comparison, FigureOut, StudyResult, TableOut
+
+__all__ = ["TITLE", "run", "settled_mask", "ROBUSTNESS"]
+
+TITLE = "Case 2 done right: the paper's envelopes, the sweep, and a fault-tolerant strategy"
+
+#: Errors of the guidance's model damping tried in the robustness check: factor per DOF on
+#: the linear and quadratic coefficients (X, Y, Z, K, M, N).
+ROBUSTNESS = {
+    "exact model": [1.0] * 6,
+    "damping x 0.7": [0.7] * 6,
+    "damping x 1.3": [1.3] * 6,
+    "surge x 1.3, sway and yaw x 0.7": [1.3, 0.7, 1.0, 1.0, 1.0, 0.7],
+    "surge x 0.7, sway and yaw x 1.3": [0.7, 1.3, 1.0, 1.0, 1.0, 1.3],
+}
+
+#: Settings of the quick sweep (labels of ``case2-sweep``).
+_QUICK_SWEEP = ("paper-case2 as is (point at 0.06 m/s)", "reference point at 0.12 m/s",
+                "w_max 0.05 rad/s", "yaw weight 0.1", "yaw weight 3")
+
+
+def settled_mask(result: SimulationResult, guidance: FaultAwareGuidance,
+                 t_declared: float, n_tau: float = 2.0) -> np.ndarray:
+    """Instants at which the heading counts as *settled* after a turn.
+
+    A turn starts when the fault is declared and at each waypoint after it where the course
+    changes; it has settled ``n_tau`` time constants later, ``tau_psi = d_r |c_N| / g'``, the
+    time constant of the guidance model's turning dynamics linearised at its moment-free
+    direction (:class:`~auvctl.guidance_fault_aware.FaultAwareGuidance`, Notes), and stays
+    settled until the next turn.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    guidance : FaultAwareGuidance
+        The guidance of the run (its model gives ``tau_psi``).
+    t_declared : float
+        When the under-actuating fault was declared [s].
+    n_tau : float, default 2
+        Settling time in time constants (2: 86 % of a linear step).
+
+    Returns
+    -------
+    (K,) bool ndarray
+    """
+    failed = np.flatnonzero(result.effectiveness_estimate[-1] == 0.0)
+    health = ThrusterHealth.healthy(guidance.model).with_failed(failed)
+    hc, roots = guidance.coupling(health)
+    slope = max(s for _, s in roots)
+    tau = guidance._Nr * abs(hc.c[2]) / slope
+    arrivals = [float(a) for a in guidance.path.arrival_times if a > t_declared]
+    events = [t_declared] + [a for a in arrivals[:-1]
+                             if guidance._leg_course(a + 1e-6) is not None]
+    mask = np.zeros(len(result.t), bool)
+    for i, t0 in enumerate(events):
+        t1 = events[i + 1] if i + 1 < len(events) else np.inf
+        mask |= (result.t >= t0 + n_tau * tau) & (result.t < t1)
+    return mask
+
+
+def _prioritized_vs_weighted(out: Path, quick: bool) -> TableOut:
+    """Level residuals and cost per call: prioritised QP against the weighted QPs."""
+    rows = []
+    for name in ("paper-auv", "bluerov2-heavy"):
+        v = load_vehicle(name)
+        prio = make_allocator("prioritized-qp", v)
+        others = {"fast-qp (weights 1)": make_allocator("fast-qp", v),
+                  "fast-qp (yaw weight 0.1)": make_allocator(
+                      "fast-qp", v, dof_weights=[1, 1, 1, 1, 1, 0.1]),
+                  "qp, cvxpy (weights 1)": make_allocator("qp", v)}
+        rng = np.random.default_rng(11)
+        n = 60 if quick else 300
+        cases = []
+        for _ in range(n):
+            failed = [int(i) for i in rng.choice(v.n_thrusters, int(rng.integers(0, 3)),
+                                                 replace=False)]
+            tau = rng.normal(size=6) * rng.choice([30.0, 100.0, 300.0]) * np.array(
+                [1, 1, 1, 0.3, 0.5, 0.5])
+            cases.append((tau, ThrusterHealth.healthy(v).with_failed(failed)))
+        for label, alloc in {"prioritized-qp": prio, **others}.items():
+            worse = 0
+            t_call = []
+            for tau, h in cases:
+                alloc.setup(h)
+                t0 = time.perf_counter()
+                r = alloc.allocate(tau, h)
+                t_call.append(time.perf_counter() - t0)
+                lp = prio.level_residuals(tau, prio.allocate(tau, h).thrust)
+                lw = prio.level_residuals(tau, r.thrust)
+                differ = np.flatnonzero(np.abs(lp - lw) > 1e-6)
+                worse += bool(differ.size and lw[differ[0]] > lp[differ[0]])
+            rows.append([name, label, n, worse, 1e6 * float(np.median(t_call)),
+                         1e6 * float(np.percentile(t_call, 95))])
+    table = Table(["vehicle", "allocator", "demands", "gives up a higher level [count]",
+                   "median us per call", "95th pct us per call"],
+                  caption="Prioritised vs weighted allocation on the same random demands and "
+                          "fault sets (<= 2 failed): how often the weighted solution gives up "
+                          "residual of a higher priority level (depth/attitude, then "
+                          "position, then heading) for a lower one, and the cost per call "
+                          "(one process, 2-core machine shared with other jobs; the "
+                          "benchmark table of docs/allocation.rst is the controlled one).",
+                  rows=rows)
+    table.save(out / "prioritized_vs_weighted")
+    return TableOut("prioritized_vs_weighted", table)
+
+
+def run(out: Path, quick: bool = False) -> StudyResult:
+    """Envelopes, the Case 2 sweep, the fault-aware strategy and its robustness.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        Folder to write into (exists).
+    quick : bool, default False
+        Five settings of the sweep instead of fourteen, two robustness cases, fewer demands
+        in the allocation comparison.
+
+    Returns
+    -------
+    StudyResult
+    """
+    result = StudyResult(
+        key="fault_tolerance", title=TITLE,
+        intro="The paper's Figs. 9 and 12 give no numbers, only axis ranges; they are "
+              "recorded in auvctl/data/reference/paper-envelopes.toml and compared with ours "
+              "(an axis range bounds a curve, it is not its peak). Case 2 is then swept over "
+              "what the paper leaves open, and flown with a fault-tolerant strategy: the "
+              "prioritised allocation (position before heading, exactly) and the fault-aware "
+              "guidance, which commands the heading the two remaining horizontal thrusters "
+              "can hold.")
+    env = load_paper_envelopes()
+
+    # -- 1. envelopes --------------------------------------------------------------------
+    c1 = load_scenario("paper-case1").run()
+    c2 = load_scenario("paper-case2").run()
+    ftc_scenario = load_scenario("paper-case2-ftc")
+    ftc = ftc_scenario.run()
+    table = Table(["run", "paper figure", "DOF", "paper axis range", "ours max |error|",
+                   "ours / paper bound", "inside"],
+                  caption="Our largest error per DOF beside the paper's axis range "
+                          "(max(|min|, |max|) of the panel; a curve inside the range may "
+                          "peak anywhere below it). Heading error of the fault-aware run is "
+                          "from its commanded heading.")
+    for label, res, case in (("Case 1, pinv", c1, "case1"), ("Case 2, pinv (paper)", c2,
+                                                               "case2"),
+                             ("Case 2, fault-aware strategy", ftc, "case2")):
+        for row in compare_to_envelope(res, env[case]):
+            table.add_row([label, env[case].figure, row["dof"],
+                           f"[{row['paper_min']:g}, {row['paper_max']:g}] {row['unit']}",
+                           row["ours_max_abs"], row["ratio"], "yes" if row["fits"] else "no"])
+    table.save(out / "envelopes")
+    result.tables.append(TableOut("envelopes", table))
+    psi2 = {r["dof"]: r for r in compare_to_envelope(c2, env["case2"])}["psi"]
+    result.comparisons.append(Comparison(
+        "Case 2 max heading error [rad]", f"{psi2['ours_max_abs']:.2f}",
+        f"axis range of Fig. 12: ±{psi2['paper_bound']:g}",
+        f"{psi2['ratio']:.0f} times the paper's axis range; see the sweep below for why."))
+
+    # -- 2. the fault-aware strategy, and its robustness -----------------------------------
+    m = ftc.metrics()
+    g_nom = ftc_scenario.make_guidance()
+    settled = settled_mask(ftc, g_nom, 200.0)
+    e = ftc.error()
+    after = ftc.t >= 200.0
+    t_done = _finish_time(ftc)
+    runs = {"exact model": ftc}
+    cases = ROBUSTNESS if not quick else {k: ROBUSTNESS[k] for k in list(ROBUSTNESS)[:3]}
+    rob = Table(["guidance model", "max cross-track [m]", "final error [m]",
+                 "finished (within 0.01 m) at [s]", "max |heading - command| after fault "
+                 "[rad]", "same, settled only [rad]", "settled within 0.08 rad"],
+                caption="paper-case2-ftc with the guidance's model damping wrong (the plant "
+                        "is always the paper's vehicle). Settled: from 2 time constants of the "
+                        "model's turning dynamics after each turn (the fault declaration and "
+                        "each waypoint where the course changes) until the next turn.")
+    for label, factors in cases.items():
+        if label == "exact model":
+            r, g = ftc, g_nom
+        else:
+            g = FaultAwareGuidance(ftc_scenario.path,
+                                   scale_damping(ftc_scenario.vehicle, factors))
+            r = ftc_scenario.run(guidance=g)
+            runs[label] = r
+        mr, er = r.metrics(), r.error()
+        sm = settled_mask(r, g, 200.0)
+        rob.add_row([label, mr["max_cross_track_m"], mr["final_position_error_m"],
+                     _finish_time(r), float(np.max(np.abs(er[r.t >= 200.0, 5]))),
+                     float(np.max(np.abs(er[sm, 5]))),
+                     "yes" if np.max(np.abs(er[sm, 5])) <= 0.08 else "no"])
+    rob.save(out / "ftc_robustness")
+    result.tables.append(TableOut("ftc_robustness", rob))
+    fig = heading_profile_plot({k: runs[k] for k in list(runs)[:3]}, fault_time=200.0)
+    save_figure(fig, out / "ftc_heading")
+    result.figures.append(FigureOut(
+        "ftc_heading", "paper-case2-ftc: heading (solid) and its command (dashed), their "
+        "difference (green band: ±0.08 rad) and the cross-track error (red: 0.1 m), with the "
+        "guidance's model exact and 30 % off in damping. After T1 fails at 200 s (dotted) the "
+        "command turns with the path: about 0.61 rad on the diagonal leg, then pi/2 + 0.07, "
+        "then pi + 0.07 rad.",
+        "Fig. 12: heading error within ±0.2 rad (with the heading reference held at 0)."))
+    result.comparisons += [
+        Comparison("Case 2, fault-aware: max cross-track error [m]",
+                   f"{m['max_cross_track_m']:.3f}", "about 0.4 (position error)",
+                   "target <= 0.1 m"),
+        Comparison("Case 2, fault-aware: final position error [m]",
+                   f"{m['final_position_error_m']:.1e}", "--",
+                   f"within 0.01 m from {t_done:.0f} s on (mission time 500 s)"),
+        Comparison("Case 2, fault-aware: max |heading - command| after the fault [rad]",
+                   f"{float(np.max(np.abs(e[after, 5]))):.3f} (settled: "
+                   f"{float(np.max(np.abs(e[settled, 5]))):.3f})",
+                   "±0.2 (heading error, Fig. 12)", "target <= 0.08 rad after settling"),
+    ]
+    plain_c1 = c1
+    ftc_c1 = load_scenario("paper-case1", ["allocator.name=prioritized-qp",
+                                           "guidance.name=fault-aware"]).run()
+    diff = float(np.max(np.abs(plain_c1.eta - ftc_c1.eta)))
+    result.comparisons.append(Comparison(
+        "Case 1 with the strategy vs without: max |difference of pose| [m, rad]",
+        f"{diff:.1e}", "--", "target <= 1e-9: the strategy does nothing without a fault"))
+
+    # -- 3. the sweep -------------------------------------------------------------------------
+    path = resolve_file("campaigns", "case2-sweep")
+    doc = read_toml(path)
+    if quick:
+        doc["axes"]["settings"] = [s for s in doc["axes"]["settings"]
+                                   if s["label"] in _QUICK_SWEEP]
+    camp = parse_campaign(doc, path.name, path.parent, str(path))
+    sweep = run_campaign(camp, out / "case2-sweep", overwrite=True, workers=1)
+    rows = [r for r in sweep.rows if r["status"] == "ok"]
+    ax = sweep_tradeoff_plot(rows, env["case2"], extra=[
+        ("fault-aware strategy (heading error from its command)",
+         max(m["max_abs_error_m"].values()), float(np.max(np.abs(e[:, 5]))))])
+    save_figure(ax, out / "case2_sweep")
+    st = Table(["setting", "max |x| [m]", "max |y| [m]", "max |z| [m]", "max |heading| [rad]",
+                "max cross-track [m]", "final error [m]", "inside Fig. 12's ranges"],
+               caption="Case 2 (paper's pseudo-inverse unless the setting says otherwise), one "
+                       "setting at a time; inside = every axis within the axis range of its "
+                       "panel in Fig. 12.")
+    inside_any = []
+    for r in rows:
+        inside = (r["max_abs_heading_error_rad"] <= env["case2"].bound("psi")
+                  and all(r[f"max_abs_error_{a}_m"] <= env["case2"].bound(a) for a in "xyz"))
+        if inside:
+            inside_any.append(r["setting"])
+        st.add_row([r["setting"], r["max_abs_error_x_m"], r["max_abs_error_y_m"],
+                    r["max_abs_error_z_m"], r["max_abs_heading_error_rad"],
+                    r["max_cross_track_m"], r["final_position_error_m"],
+                    "yes" if inside else "no"])
+    st.save(out / "case2_sweep")
+    result.tables.append(TableOut("case2_sweep", st))
+    result.figures.append(FigureOut(
+        "case2_sweep", "Case 2 swept over what the paper leaves open: max heading error "
+        "against max position error, one point per setting; green: inside Fig. 12's axis "
+        "ranges. Settings inside: " + (", ".join(inside_any) or "none") + ".",
+        "Fig. 12: heading within ±0.2 rad, x, y, z within ±0.2, ±0.5, ±0.4 m."))
+
+    # -- 4. prioritised vs weighted ---------------------------------------------------------
+    result.tables.append(_prioritized_vs_weighted(out, quick))
+    return result
+
+
+def _finish_time(r: SimulationResult, tol: float = 0.01) -> float:
+    """First time after which the vehicle stays within ``tol`` [m] of the final waypoint."""
+    wp = np.asarray(r.metadata["path"]["waypoints_m"], float)[-1]
+    d = np.linalg.norm(r.eta[:, :3] - wp, axis=1)
+    outside = np.flatnonzero(d > tol)
+    if outside.size == 0:
+        return float(r.t[0])
+    if outside[-1] == len(d) - 1:
+        return float("nan")
+    return float(r.t[outside[-1] + 1])
