@@ -89,6 +89,11 @@ GUIDANCE_NAMES: tuple[str, ...] = ("path", "fault-aware")
 
 _H = [0, 1, 5]  # rows X, Y, N of tau
 
+#: Distance to the reference point [m] within which the pure-pursuit heading (used when yaw
+#: is independent of the forces) is held instead of recomputed: the direction to a point
+#: the vehicle sits on is undefined.
+PURSUIT_DEADBAND = 0.02
+
 
 @dataclass(frozen=True)
 class HorizontalCoupling:
@@ -357,9 +362,17 @@ class FaultAwareGuidance:
         chi = self._leg_course(t)
         if chi is not None:
             self._course = chi
+        if abs(hc.c[2]) <= 1e-9:
+            # Yaw independent of the forces (c_N = 0) but a force direction lost: point the
+            # direction the thrusters can push along the line of sight to the reference
+            # point (pure pursuit, Fossen 2021 sec. 12.4), which also corrects the
+            # cross-track error; hold it within PURSUIT_DEADBAND of the point.
+            e = ref[:2] - np.asarray(eta[:2], float)
+            if math.hypot(e[0], e[1]) > PURSUIT_DEADBAND:
+                chi = math.atan2(e[1], e[0])
         if chi is None or abs(hc.c[2]) <= 1e-9:
             # No horizontal motion: nothing turns the vehicle and any heading is moment-free.
-            # Yaw independent of the forces (c_N = 0): hold the heading along the course.
+            # Yaw independent of the forces: the heading loop turns the vehicle directly.
             if chi is not None:
                 target = min((chi - b for b, _ in roots),
                              key=lambda h: abs(wrap_angle(h - self._psi_cmd)))

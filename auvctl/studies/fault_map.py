@@ -25,8 +25,8 @@ TITLE = "Fault-tolerance map: which faults each strategy survives"
 CAMPAIGNS = ("fault-map-paper", "fault-map-bluerov2")
 
 #: Fault sets of the quick version (per campaign).
-_QUICK_SETS = {"fault-map-paper": [["T4"], ["T1", "T4"], ["T3", "T4"], ["T5", "T6"]],
-               "fault-map-bluerov2": [["T1"], ["T1", "T2"], ["T1", "T3"], ["T5", "T6"]]}
+_QUICK_SETS = {"fault-map-paper": [["T1", "T4"]],
+               "fault-map-bluerov2": [["T1", "T4"]]}
 
 
 def map_table(rows: list[dict], strategies: list[str], caption: str) -> Table:
@@ -90,7 +90,7 @@ def run(out: Path, quick: bool = False) -> StudyResult:
     out : pathlib.Path
         Folder to write into (exists).
     quick : bool, default False
-        Four fault sets per vehicle instead of 21 and 36.
+        One fault set per vehicle (T1 and T4) instead of 21 and 36.
 
     Returns
     -------

@@ -38,7 +38,7 @@ ROBUSTNESS = {
 
 #: Settings of the quick sweep (labels of ``case2-sweep``).
 _QUICK_SWEEP = ("paper-case2 as is (point at 0.06 m/s)", "reference point at 0.12 m/s",
-                "w_max 0.05 rad/s", "yaw weight 0.1", "yaw weight 3")
+                "yaw weight 3")
 
 
 def settled_mask(result: SimulationResult, guidance: FaultAwareGuidance,
@@ -91,7 +91,7 @@ def _prioritized_vs_weighted(out: Path, quick: bool) -> TableOut:
                       "fast-qp", v, dof_weights=[1, 1, 1, 1, 1, 0.1]),
                   "qp, cvxpy (weights 1)": make_allocator("qp", v)}
         rng = np.random.default_rng(11)
-        n = 60 if quick else 300
+        n = 30 if quick else 300
         cases = []
         for _ in range(n):
             failed = [int(i) for i in rng.choice(v.n_thrusters, int(rng.integers(0, 3)),
@@ -134,8 +134,8 @@ def run(out: Path, quick: bool = False) -> StudyResult:
     out : pathlib.Path
         Folder to write into (exists).
     quick : bool, default False
-        Five settings of the sweep instead of fourteen, two robustness cases, fewer demands
-        in the allocation comparison.
+        Three settings of the sweep instead of fourteen, one robustness case instead of
+        four, fewer demands in the allocation comparison.
 
     Returns
     -------
@@ -186,7 +186,8 @@ def run(out: Path, quick: bool = False) -> StudyResult:
     after = ftc.t >= 200.0
     t_done = _finish_time(ftc)
     runs = {"exact model": ftc}
-    cases = ROBUSTNESS if not quick else {k: ROBUSTNESS[k] for k in list(ROBUSTNESS)[:3]}
+    cases = ROBUSTNESS if not quick else {k: ROBUSTNESS[k] for k in ("exact model",
+                                                                      "damping x 1.3")}
     rob = Table(["guidance model", "max cross-track [m]", "final error [m]",
                  "finished (within 0.01 m) at [s]", "max |heading - command| after fault "
                  "[rad]", "same, settled only [rad]", "settled within 0.08 rad"],

@@ -107,8 +107,9 @@ def run(out: Path, quick: bool = False) -> StudyResult:
                    "After T1 fails every horizontal force from T2 and T3 comes with a yaw "
                    "moment; see docs, 'Simulation'."),
         Comparison("Case 2 max heading error [rad]",
-                   f"{m2['max_abs_heading_error_rad']:.2f}", "slight disorientation",
+                   f"{m2['max_abs_heading_error_rad']:.2f}",
+                   "slight disorientation; Fig. 12 axis +-0.2",
                    "With T2 and T3 only, heading can be held pushing in one body direction "
-                   "only; the paper does not show the heading."),
+                   "only; Fig. 12's heading panel spans +-0.2 rad."),
     ]
     return result
