@@ -413,6 +413,10 @@ def parse_campaign(data: dict[str, Any], source_name: str = "<campaign>",
         if sname is not None and sname not in STRATEGIES:
             raise ax.error(f"strategies[{i}]", "one of " + ", ".join(map(repr, STRATEGIES)),
                            sname)
+    if ax.has("strategies") and sets == [()]:
+        raise ParameterError(f"{ax.where('strategies')}: a fault-tolerance map needs fault "
+                             "sets to fly each strategy through; give [faults] sets, or "
+                             "thrusters and sizes")
     settings: list[dict[str, Any]] = [{"label": "", "set": []}]
     if ax.has("settings"):
         settings = []
