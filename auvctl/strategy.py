@@ -11,7 +11,7 @@ name                      allocator, guidance
 ========================  ===============================================================
 ``"paper-pinv"``          the paper's clipped pseudo-inverse (Eq. 18), the path's heading
 ``"bounded-qp"``          bounded least-squares QP (DAQP), the path's heading
-``"prioritized-qp"``      lexicographic QP (depth/attitude, then position, then heading)
+``"prioritized-qp"``      lexicographic QP (depth/pitch, then position, then heading/roll)
 ``"fault-aware"``         the prioritised QP and the fault-aware guidance (heading
                           commanded from the remaining thrusters and the model)
 ========================  ===============================================================
@@ -47,7 +47,7 @@ class Strategy:
     guidance: dict[str, Any] = field(default_factory=dict)
 
 
-_LEVELS = [["Z", "K", "M"], ["X", "Y"], ["N"]]
+_LEVELS = [["Z", "M"], ["X", "Y"], ["N", "K"]]
 
 #: The strategies, by name (see the module docstring).
 STRATEGIES: dict[str, Strategy] = {s.name: s for s in (
@@ -55,7 +55,7 @@ STRATEGIES: dict[str, Strategy] = {s.name: s for s in (
              {"name": "pinv"}, {"name": "path"}),
     Strategy("bounded-qp", "bounded least-squares QP (DAQP), constant heading",
              {"name": "fast-qp"}, {"name": "path"}),
-    Strategy("prioritized-qp", "lexicographic QP: depth/attitude, position, heading; "
+    Strategy("prioritized-qp", "lexicographic QP: depth/pitch, position, heading/roll; "
              "constant heading reference", {"name": "prioritized-qp", "levels": _LEVELS},
              {"name": "path"}),
     Strategy("fault-aware", "lexicographic QP and the fault-aware guidance (heading "

@@ -1,14 +1,18 @@
 """Tests of the prioritised (lexicographic) allocator.
 
 Independent reference: the lexicographic problem solved level by level with cvxpy/Clarabel at
-tight tolerance, the definition of the method written out directly (each level minimises its
-own weighted residual subject to the bounds and to every higher level keeping what it
-achieved, then the least ``T^T W T``). Interior-point solvers need a strictly feasible point,
-which a fully saturated level does not leave, so the reference relaxes the bounds and the
-earlier levels' forces by ``rel * T_ref`` (1e-10 x 79 N = 8e-9 N first; retried at 1e-9 and
-1e-8 when Clarabel still reports a failure). That relaxation and Clarabel's 1e-14 tolerances
-put the reference within about 3e-7 N of the exact answer (measured: 3e-8 N on the paper's
-AUV, 2.7e-7 N on the BlueROV2 over 150 random cases each), so 1e-6 N is a tight check.
+tight tolerance, the definition written out directly (each level minimises its own weighted
+residual subject to the bounds and to every higher level keeping what it achieved, then the
+least ``T^T W T``), each level's point polished on its active set (:func:`_polish`: the
+interior-point point is accurate in the objective, so along directions tangent to the
+residual only to the square root of the tolerance). Interior-point solvers need a strictly
+feasible point, which a saturated level does not leave, so the reference relaxes the bounds
+and the earlier levels' forces by ``rel * T_ref`` (1e-10 x 79 N = 8e-9 N; retried at 1e-9 and
+1e-8 when Clarabel still fails). Measured over 3 x 150 random demands and fault sets per
+vehicle (seeds 5, 7, 123): thrusts agree to 1.6e-8 N on the paper's AUV and to 2.8e-6 N on the
+BlueROV2, and wherever they differ by more than 1e-6 N the prioritised allocation has the
+better residual on the first level where the two differ (the reference's polish fell back to
+the interior-point point). The 40 cases per vehicle of the test below agree to 1e-6 N.
 """
 
 from __future__ import annotations
@@ -42,6 +46,54 @@ def _clarabel(problem) -> None:
     raise RuntimeError(f"reference solve failed: {problem.status}")
 
 
+def _polish(T, s, A_eq, c_eq, A_obj, b_obj, w):
+    """The exact optimum of one level on the active set of an approximate point ``T``.
+
+    Thrusts within 1e-7 of a bound are fixed there (failed ones at 0); the free ones solve
+    the equality-constrained least-squares problem of the level exactly (the achieved force
+    is unique; the minimum-norm step ``A_obj is None`` minimises ``sum w T^2``). Returned
+    only if feasible and no worse than ``T`` on the level's objective, else ``T`` itself:
+    interior-point points are accurate in the objective, so in directions where the
+    objective is flat (tangent to the residual) only to the square root of the tolerance;
+    this step (as OSQP's polishing) removes that.
+    """
+    tol = 1e-7 * float(s.ub.max())
+    x = np.where(s.working, T, 0.0)
+    up = s.working & (T >= s.ub - tol)
+    lo = s.working & (T <= s.lb + tol)
+    x[up], x[lo] = s.ub[up], s.lb[lo]
+    free = s.working & ~up & ~lo
+    if free.any():
+        Ae = A_eq[:, free]
+        re = c_eq - A_eq[:, ~free] @ x[~free]
+        x0 = np.linalg.lstsq(Ae, re, rcond=1e-12)[0] if Ae.size else np.zeros(free.sum())
+        if Ae.size and np.max(np.abs(Ae @ x0 - re), initial=0.0) > 1e-9 * (1 + np.abs(re).max()):
+            return T
+        if Ae.size:
+            _, sv, Vt = np.linalg.svd(Ae)
+            r = int(np.sum(sv > 1e-12 * max(1.0, sv[0])))
+            N = Vt[r:].T
+        else:
+            N = np.eye(free.sum())
+        if N.shape[1]:
+            if A_obj is None:
+                sw = np.sqrt(w[free])
+                z = np.linalg.lstsq(sw[:, None] * N, -sw * x0, rcond=1e-12)[0]
+            else:
+                rhs = b_obj - A_obj[:, ~free] @ x[~free] - A_obj[:, free] @ x0
+                z = np.linalg.lstsq(A_obj[:, free] @ N, rhs, rcond=1e-12)[0]
+            x0 = x0 + N @ z
+        x[free] = x0
+    if np.any(x > s.ub + 1e-9) or np.any(x < s.lb - 1e-9):
+        return T
+    if A_obj is not None:
+        def f(v):
+            return float(np.sum((A_obj @ v - b_obj) ** 2))
+        if f(x) > f(T) + 1e-12 * (1.0 + f(T)):
+            return T
+    return x
+
+
 def lexicographic_cvxpy(alloc: PrioritizedAllocator, tau, health):
     """The lexicographic allocation, level by level with cvxpy (see the module docstring)."""
     import cvxpy as cp
@@ -53,15 +105,31 @@ def lexicographic_cvxpy(alloc: PrioritizedAllocator, tau, health):
             T = cp.Variable(alloc.m)
             relax = rel * T_ref * s.working
             cons = [T >= s.lb - relax, T <= s.ub + relax]
+            A_eq, c_eq = np.zeros((0, alloc.m)), np.zeros(0)
+            x = np.zeros(alloc.m)
             for lv in alloc.levels:
-                lv = list(lv)
-                obj = cp.sum_squares(cp.multiply(D[lv], B[lv] @ T - tau[lv]) / T_ref)
+                # Rows the working thrusters cannot act on add a constant to the level's
+                # residual (they would only make the objective flatter); the norm, not its
+                # square, is minimised: same minimiser, better conditioned.
+                lv = [j for j in lv if np.any(B[j, s.working] != 0)]
+                if not lv:
+                    continue
+                A_l, b_l = D[lv, None] * B[lv], D[lv] * tau[lv]
+                obj = cp.norm((A_l @ T - b_l) / T_ref)
                 _clarabel(cp.Problem(cp.Minimize(obj), cons))
-                achieved = B[lv] @ np.clip(T.value, s.lb, s.ub)
+                x = _polish(np.clip(T.value, s.lb, s.ub), s, A_eq, c_eq, A_l, b_l, W)
+                achieved = B[lv] @ x
+                A_eq, c_eq = np.vstack([A_eq, B[lv]]), np.concatenate([c_eq, achieved])
                 cons = cons + [cp.norm(B[lv] @ T - achieved) <= rel * T_ref]
-            _clarabel(cp.Problem(cp.Minimize(cp.sum_squares(cp.multiply(np.sqrt(W), T))
-                                             / T_ref ** 2), cons))
-            return np.asarray(T.value)
+            try:
+                _clarabel(cp.Problem(cp.Minimize(cp.sum_squares(cp.multiply(np.sqrt(W), T))
+                                                 / T_ref ** 2), cons))
+                x = np.clip(T.value, s.lb, s.ub)
+            except RuntimeError:
+                # After three levels the feasible set can be a sliver Clarabel calls
+                # infeasible; the last level's point then gives the active set.
+                pass
+            return _polish(x, s, A_eq, c_eq, None, None, W)
         except RuntimeError:
             continue
     raise AssertionError("the cvxpy reference failed at every relaxation")  # pragma: no cover
@@ -116,7 +184,7 @@ def test_no_level_is_traded_for_a_lower_one(name):
             assert lp[differ[0]] < lw[differ[0]], (tau, health, lp, lw)
             traded += bool(np.any(lw[differ] < lp[differ]))
     # The check can fail: the weighted QP does give up higher-level residual for heading in
-    # a good share of the cases (measured: 45 of 100 on the paper's AUV, 92 on the
+    # a good share of the cases (measured: 45 of 100 on the paper's AUV, 93 on the
     # BlueROV2), and each of those is one the prioritised allocation refuses.
     assert traded > 10
 
@@ -149,6 +217,7 @@ def test_case2_faults_position_is_kept_and_heading_gives_way():
 
 @pytest.mark.parametrize("levels, match", [
     ([["Z", "K", "M"], ["X", "Y"]], "DOF N missing"),
+    ([["Z", "M"], ["X", "Y"], ["N"]], "DOF K missing"),
     ([["Z", "K", "M"], ["X", "Y", "Z"], ["N"]], "DOF Z appears in level 1 and again in level 2"),
     ([["Z", "K", "M"], ["X", "Q"], ["N", "Y"]], "unknown DOF 'Q'"),
     ([["Z", "K", "M"], [], ["X", "Y", "N"]], "priority level 2: expected a non-empty list"),

@@ -1,9 +1,9 @@
 """Prioritised (lexicographic) allocation: DOFs in priority levels, solved level by level.
 
 The DOFs are split into priority levels ``L_1, ..., L_p`` (every DOF in exactly one level;
-default :data:`DEFAULT_LEVELS`: depth, roll and pitch first, then horizontal position, then
-heading). With ``r_j = w_tau,j (B T - tau)_j`` the weighted residual, the allocation solves,
-for ``i = 1..p`` in turn,
+default :data:`DEFAULT_LEVELS`: depth and pitch first, then horizontal position, then
+heading and roll). With ``r_j = w_tau,j (B T - tau)_j`` the weighted residual, the
+allocation solves, for ``i = 1..p`` in turn,
 
 .. math::
 
@@ -65,9 +65,12 @@ from .pinv import weighted_pinv
 __all__ = ["PrioritizedAllocator", "DEFAULT_LEVELS", "PRIORITY_DAQP_SETTINGS",
            "PROX_RETRIES", "parse_levels"]
 
-#: Default priority levels: depth, roll and pitch (keep the vehicle level and at depth),
-#: then horizontal position, then heading.
-DEFAULT_LEVELS: tuple[tuple[str, ...], ...] = (("Z", "K", "M"), ("X", "Y"), ("N",))
+#: Default priority levels: depth and pitch, then horizontal position, then heading and
+#: roll. Roll is last with heading because the paper's controller does not control it (its
+#: demand is always 0 and the restoring moment holds the vehicle level): putting it first
+#: makes a vehicle whose horizontal thrusters have a roll arm (the BlueROV2) spend them on a
+#: zero roll moment and lose the path after two vertical thrusters fail.
+DEFAULT_LEVELS: tuple[tuple[str, ...], ...] = (("Z", "M"), ("X", "Y"), ("N", "K"))
 
 #: DAQP settings of the level QPs. ``primal_tol`` 1e-12 in scaled units (as in
 #: :mod:`auvctl.allocation.fast_qp`); ``eps_prox`` 1e-3 turns on the proximal-point outer

@@ -117,8 +117,8 @@ def _prioritized_vs_weighted(out: Path, quick: bool) -> TableOut:
                    "median us per call", "95th pct us per call"],
                   caption="Prioritised vs weighted allocation on the same random demands and "
                           "fault sets (<= 2 failed): how often the weighted solution gives up "
-                          "residual of a higher priority level (depth/attitude, then "
-                          "position, then heading) for a lower one, and the cost per call "
+                          "residual of a higher priority level (depth/pitch, then "
+                          "position, then heading and roll) for a lower one, and the cost per call "
                           "(one process, 2-core machine shared with other jobs; the "
                           "benchmark table of docs/allocation.rst is the controlled one).",
                   rows=rows)
