@@ -73,10 +73,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .controller import wrap_angle
+from ._linalg import range_and_left_null
 from .exceptions import InputError, ParameterError
 from .guidance import WaypointPath
 from .health import ThrusterHealth
+from .kinematics import wrap_angle
 from .params import Vehicle
 from .vehicle import configuration_matrix, coriolis_from_mass, damping_matrix, mass_matrix
 
@@ -131,13 +132,13 @@ def horizontal_coupling(B: NDArray[np.float64], working: ArrayLike) -> Horizonta
     HorizontalCoupling
     """
     Bh = np.asarray(B, float)[_H][:, np.asarray(working, bool)]
-    if Bh.size == 0:
+    if Bh.size == 0 or not np.any(Bh):
         return HorizontalCoupling(0, None, None)
-    U, sv, _ = np.linalg.svd(Bh)
-    rank = int(np.sum(sv > 1e-9 * max(1.0, sv[0])))
+    span, left = range_and_left_null(Bh)
+    rank = span.shape[1]
     if rank != 2:
         return HorizontalCoupling(rank, None, None)
-    c = U[:, 2]
+    c = left[:, 0]
     c = c / np.linalg.norm(c) * (1.0 if c[2] <= 0 else -1.0)
     push = None
     if abs(c[2]) > 1e-9:
@@ -319,8 +320,32 @@ class FaultAwareGuidance:
         tau = coriolis_from_mass(self._M, nu) @ nu + damping_matrix(self.model, nu) @ nu
         return float(c @ tau[_H]) / -float(c[2])
 
-    def _leg_course(self, t: float) -> float | None:
-        """Course [rad] of the path's leg at ``t``, None where it has no horizontal motion."""
+    def turn_time_constant(self, health: ThrusterHealth) -> float | None:
+        """Time constant of the model's turning dynamics at the moment-free direction [s].
+
+        ``tau_psi = d_r |c_N| / g'(beta*)`` with ``d_r`` the linear yaw damping and ``g'``
+        the slope of ``c . tau_h`` at the stable root (:func:`moment_free_direction`); None
+        where the health state is not steered or yaw is independent of the forces.
+
+        Parameters
+        ----------
+        health : ThrusterHealth
+        """
+        hc, roots = self.coupling(health)
+        slopes = [sl for _, sl in roots if sl > 0]
+        if hc.rank != 2 or abs(hc.c[2]) <= 1e-9 or not slopes:
+            return None
+        return self._Nr * abs(float(hc.c[2])) / max(slopes)
+
+    def leg_course(self, t: float) -> float | None:
+        """Course [rad] of the path's leg at ``t`` (NED), None where the reference does not
+        move horizontally (a vertical leg, a hold, the end).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        """
         v = self.path.velocity(t)
         if math.hypot(v[0], v[1]) < 1e-9 * self.speed:
             return None
@@ -359,7 +384,7 @@ class FaultAwareGuidance:
             # The command starts from the heading the vehicle has when the fault is declared.
             self._psi_cmd = float(eta[5])
             self._r_cmd = 0.0
-        chi = self._leg_course(t)
+        chi = self.leg_course(t)
         if chi is not None:
             self._course = chi
         if abs(hc.c[2]) <= 1e-9:

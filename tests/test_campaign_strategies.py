@@ -20,7 +20,7 @@ def test_strategies_set_allocator_and_guidance():
     doc = {**BASE, "axes": {"strategies": ["paper-pinv", "fault-aware"]}}
     camp = parse_campaign(doc)
     assert [r.inputs["strategy"] for r in camp.runs] == ["paper-pinv", "fault-aware"]
-    rows = [execute_run(r) for r in camp.runs]
+    rows = [execute_run(r).to_dict() for r in camp.runs]
     assert all(r["status"] == "ok" for r in rows), [r["error"] for r in rows]
     pinv, ftc = rows
     assert (pinv["allocator"], ftc["allocator"]) == ("pinv", "prioritized-qp")

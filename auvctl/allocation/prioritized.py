@@ -55,10 +55,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._linalg import range_and_left_null
 from ..exceptions import InputError
+from ..kinematics import DOF_NAMES
 from ..params import Vehicle
 from ..thruster import thrust_bounds
-from ..vehicle import DOF_NAMES
 from .base import MET_TOL, AllocationSetup, Allocator
 from .pinv import weighted_pinv
 
@@ -149,11 +150,9 @@ def parse_levels(levels: Sequence[Sequence[str | int]] | None) -> tuple[tuple[in
 
 
 def _null_space(C: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Orthonormal basis (columns) of the null space of ``C`` (rank by a 1e-10 relative
-    singular-value threshold)."""
-    _, sv, Vt = np.linalg.svd(C)
-    r = int(np.sum(sv > 1e-10 * sv[0])) if sv.size and sv[0] > 0 else 0
-    return np.ascontiguousarray(Vt[r:].T)
+    """Orthonormal basis (columns) of the null space of ``C``: the left null space of
+    ``C^T`` (:func:`auvctl._linalg.range_and_left_null`, its rank tolerance)."""
+    return np.ascontiguousarray(range_and_left_null(C.T)[1])
 
 
 class PrioritizedAllocator(Allocator):

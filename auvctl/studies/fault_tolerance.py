@@ -12,6 +12,7 @@ from ..allocation import make_allocator
 from ..campaign import parse_campaign, run_campaign
 from ..config import read_toml, resolve_file
 from ..envelopes import compare_to_envelope, load_paper_envelopes
+from ..exceptions import InputError
 from ..guidance_fault_aware import FaultAwareGuidance, scale_damping
 from ..health import ThrusterHealth
 from ..params import load_vehicle
@@ -66,13 +67,13 @@ def settled_mask(result: SimulationResult, guidance: FaultAwareGuidance,
     (K,) bool ndarray
     """
     failed = np.flatnonzero(result.effectiveness_estimate[-1] == 0.0)
-    health = ThrusterHealth.healthy(guidance.model).with_failed(failed)
-    hc, roots = guidance.coupling(health)
-    slope = max(s for _, s in roots)
-    tau = guidance._Nr * abs(hc.c[2]) / slope
+    tau = guidance.turn_time_constant(ThrusterHealth.healthy(guidance.model).with_failed(failed))
+    if tau is None:
+        raise InputError("settled_mask: the run's final health state is not steered by "
+                         "the fault-aware guidance (no coupled yaw)")
     arrivals = [float(a) for a in guidance.path.arrival_times if a > t_declared]
     events = [t_declared] + [a for a in arrivals[:-1]
-                             if guidance._leg_course(a + 1e-6) is not None]
+                             if guidance.leg_course(a + 1e-6) is not None]
     mask = np.zeros(len(result.t), bool)
     for i, t0 in enumerate(events):
         t1 = events[i + 1] if i + 1 < len(events) else np.inf
