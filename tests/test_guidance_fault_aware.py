@@ -116,8 +116,8 @@ def case2_ftc():
 def test_case2_ftc_must_show(case2_ftc):
     r = case2_ftc
     m = r.metrics()
-    # Targets of docs/fault_tolerance.rst: cross-track <= 0.1 m (measured 0.043 m: the steady lag's corner cuts),
-    # final error <= 0.01 m at the paper's 500 s (measured 8e-12 m).
+    # Targets of docs/fault_tolerance.rst: cross-track <= 0.1 m (measured 0.043 m: the
+    # steady lag's corner cuts), final error <= 0.01 m at the paper's 500 s (measured 8e-12).
     assert m["max_cross_track_m"] <= 0.1
     assert m["final_position_error_m"] <= 0.01
     # Heading within 0.08 rad of its command after the fault (measured 0.072 rad max over
