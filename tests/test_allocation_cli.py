@@ -16,7 +16,7 @@ def test_allocate_all_methods_json(capsys):
     out = run_json(capsys, ["allocate", "--tau", "100", "20", "10", "0", "5", "30",
                             "--failed", "4", "--json"])
     assert [r["method"] for r in out["results"]] == ["pinv", "pinv-scaled", "closed-form",
-                                                     "qp", "fast-qp"]
+                                                     "qp", "fast-qp", "prioritized-qp"]
     for r in out["results"]:
         assert r["status"] == "ok" and r["thrust_N"][3] == 0.0
         # T4 failed, demand attainable: every method meets it (residual round-off only).
