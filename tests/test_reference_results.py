@@ -31,7 +31,9 @@ def _load_maker():
 
 def _compare(new, old, path: str, problems: list[str]) -> None:
     if isinstance(old, dict):
-        if not isinstance(new, dict) or set(new) != set(old):
+        # New keys (a metric added since, such as the cross-track error) are allowed; every
+        # old one must be there with its old value.
+        if not isinstance(new, dict) or not set(old) <= set(new):
             problems.append(f"{path}: keys {sorted(new) if isinstance(new, dict) else new!r} "
                             f"!= {sorted(old)}")
             return

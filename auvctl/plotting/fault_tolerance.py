@@ -56,49 +56,57 @@ def heading_profile_plot(runs: Mapping[str, SimulationResult], fault_time: float
 
 
 def sweep_tradeoff_plot(rows: Sequence[Mapping], envelope: PaperEnvelope,
-                        extra: Sequence[tuple[str, float, float]] = (),
-                        ax: plt.Axes | None = None) -> plt.Axes:
-    """Max heading error against max position error, one point per setting.
+                        extra: Sequence[tuple[str, Mapping[str, float], float]] = (),
+                        fig: plt.Figure | None = None) -> plt.Figure:
+    """Heading error against position error, each relative to the paper's axis ranges.
+
+    One point per setting. The position coordinate is ``max over x, y, z of
+    max|e_a| / bound_a`` and the heading one ``max|e_psi| / bound_psi``, with the bounds the
+    axis ranges of ``envelope`` (:meth:`~auvctl.envelopes.PaperEnvelope.bound`), so a point
+    is inside every panel of the paper's figure exactly when it is inside the unit square.
 
     Parameters
     ----------
     rows : sequence of mapping
         Campaign rows with ``setting``, ``max_abs_heading_error_rad`` and
-        ``max_abs_error_{x,y,z}_m``; the position error drawn is the largest of the three.
+        ``max_abs_error_{x,y,z}_m``.
     envelope : PaperEnvelope
-        The paper's Fig. 12: the box of heading bound x largest position-axis bound.
-    extra : sequence of (label, position, heading)
+        The paper's figure (Fig. 12 for Case 2).
+    extra : sequence of (label, {"x", "y", "z"} -> max |error| [m], max |heading| [rad])
         More points (e.g. the fault-aware strategy), drawn as stars.
-    ax : matplotlib.axes.Axes, optional
+    fig : matplotlib.figure.Figure, optional
 
     Returns
     -------
-    matplotlib.axes.Axes
+    matplotlib.figure.Figure
     """
+    def pos_ratio(err: Mapping[str, float]) -> float:
+        return max(err[a] / envelope.bound(a) for a in "xyz")
+
+    psi_b = envelope.bound("psi")
     with style():
-        if ax is None:
-            _, ax = plt.subplots(figsize=(8.0, 5.6))
-        pos_bound = max(envelope.bound(a) for a in "xyz")
-        psi_bound = envelope.bound("psi")
-        ax.add_patch(plt.Rectangle((1e-3, 1e-4), pos_bound - 1e-3, psi_bound - 1e-4,
-                                   color="tab:green", alpha=0.12, lw=0))
-        ax.plot([pos_bound, pos_bound], [1e-4, psi_bound], color="tab:green", lw=1)
-        ax.plot([1e-3, pos_bound], [psi_bound, psi_bound], color="tab:green", lw=1,
-                label=f"{envelope.figure} axis ranges (heading ±{psi_bound:g} rad, "
-                      f"position ±{pos_bound:g} m)")
+        if fig is None:
+            fig = plt.figure(figsize=(8.0, 6.6))
+        ax = fig.subplots()
+        ax.add_patch(plt.Rectangle((1e-2, 1e-3), 1 - 1e-2, 1 - 1e-3, color="tab:green",
+                                   alpha=0.12, lw=0))
+        ax.plot([1, 1, 1e-2], [1e-3, 1, 1], color="tab:green", lw=1,
+                label=f"inside {envelope.figure}'s axis ranges (heading ±{psi_b:g} rad; "
+                      + ", ".join(f"{a} ±{envelope.bound(a):g}" for a in "xyz") + " m)")
         for i, r in enumerate(rows):
-            pos = max(r[f"max_abs_error_{a}_m"] for a in "xyz")
-            psi = max(r["max_abs_heading_error_rad"], 1e-4)
-            ax.plot(pos, psi, "o", color=plt.get_cmap("tab20")(i % 20),
-                    label=r["setting"] or "base")
-        for label, pos, psi in extra:
-            ax.plot(pos, max(psi, 1e-4), "*", ms=13, color="k", label=label)
+            err = {a: r[f"max_abs_error_{a}_m"] for a in "xyz"}
+            ax.plot(pos_ratio(err), max(r["max_abs_heading_error_rad"] / psi_b, 1e-3), "o",
+                    ms=7, color=plt.get_cmap("tab20")(i % 20), label=r["setting"] or "base")
+        for label, err, psi in extra:
+            ax.plot(pos_ratio(err), max(psi / psi_b, 1e-3), "*", ms=14, color="k",
+                    label=label)
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel("max |position error| over x, y, z [m]")
-        ax.set_ylabel("max |heading error| [rad]")
-        ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
-    return ax
+        ax.set_xlabel(f"max |position error| / {envelope.figure} axis range (worst of x, y, z)")
+        ax.set_ylabel(f"max |heading error| / {psi_b:g} rad")
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2)
+        fig.tight_layout()
+    return fig
 
 
 def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
@@ -129,7 +137,7 @@ def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
                ("max_heading_deviation_after_fault_rad", "max |heading - command| [rad]")]
     with style():
         if fig is None:
-            fig = plt.figure(figsize=(11.0, 0.28 * len(sets) + 2.2))
+            fig = plt.figure(figsize=(12.0, 0.3 * len(sets) + 2.4))
         axes = fig.subplots(1, 4, sharey=True)
         for ax, (key, label) in zip(axes[:3], metrics, strict=True):
             data = np.full((len(sets), len(strategies)), np.nan)
@@ -139,18 +147,22 @@ def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
                     if r is not None and r.get("status") == "ok" and r.get(key) is not None:
                         data[i, j] = r[key]
             shown = np.log10(np.clip(data, 1e-4, None))
-            im = ax.imshow(shown, aspect="auto", cmap="viridis", vmin=-4, vmax=1)
-            ax.set_title(label, fontsize=9)
-            cb = fig.colorbar(im, ax=ax, fraction=0.05, pad=0.02)
-            cb.set_label("log10", fontsize=7)
-            cb.ax.tick_params(labelsize=7)
+            ax.imshow(shown, aspect="auto", cmap="viridis", vmin=-4, vmax=1)
+            ax.set_title(label + "\n(colour: log scale, 1e-4 to 10)", fontsize=8)
+            for (i, j), v in np.ndenumerate(data):
+                text = "--" if np.isnan(v) else (f"{v:.2g}" if v >= 1e-3 else "<1e-3")
+                ax.text(j, i, text, ha="center", va="center", fontsize=6,
+                        color="k" if shown[i, j] > -1.5 else "w")
         ok = np.zeros((len(sets), len(strategies)))
         for i, fs in enumerate(sets):
             for j, s in enumerate(strategies):
                 r = index.get((fs, s))
                 ok[i, j] = np.nan if r is None else float(bool(r.get("success")))
         axes[3].imshow(ok, aspect="auto", cmap="RdYlGn", vmin=0, vmax=1)
-        axes[3].set_title("pass (green) / fail (red)", fontsize=9)
+        axes[3].set_title("pass (green) / fail (red)", fontsize=8)
+        for (i, j), v in np.ndenumerate(ok):
+            axes[3].text(j, i, "" if np.isnan(v) else ("pass" if v else "fail"), ha="center",
+                         va="center", fontsize=6)
         for ax in axes:
             ax.set_xticks(range(len(strategies)))
             ax.set_xticklabels(strategies, rotation=40, ha="right", fontsize=7)
@@ -159,4 +171,5 @@ def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
         axes[0].set_yticklabels(sets, fontsize=7)
         if title:
             fig.suptitle(title, fontsize=10)
+        fig.tight_layout()
     return fig

@@ -250,10 +250,10 @@ def run(out: Path, quick: bool = False) -> StudyResult:
     camp = parse_campaign(doc, path.name, path.parent, str(path))
     sweep = run_campaign(camp, out / "case2-sweep", overwrite=True, workers=1)
     rows = [r for r in sweep.rows if r["status"] == "ok"]
-    ax = sweep_tradeoff_plot(rows, env["case2"], extra=[
-        ("fault-aware strategy (heading error from its command)",
-         max(m["max_abs_error_m"].values()), float(np.max(np.abs(e[:, 5]))))])
-    save_figure(ax, out / "case2_sweep")
+    fig = sweep_tradeoff_plot(rows, env["case2"], extra=[
+        ("fault-aware strategy (heading error from its command)", m["max_abs_error_m"],
+         float(np.max(np.abs(e[:, 5]))))])
+    save_figure(fig, out / "case2_sweep")
     st = Table(["setting", "max |x| [m]", "max |y| [m]", "max |z| [m]", "max |heading| [rad]",
                 "max cross-track [m]", "final error [m]", "inside Fig. 12's ranges"],
                caption="Case 2 (paper's pseudo-inverse unless the setting says otherwise), one "
@@ -273,8 +273,9 @@ def run(out: Path, quick: bool = False) -> StudyResult:
     result.tables.append(TableOut("case2_sweep", st))
     result.figures.append(FigureOut(
         "case2_sweep", "Case 2 swept over what the paper leaves open: max heading error "
-        "against max position error, one point per setting; green: inside Fig. 12's axis "
-        "ranges. Settings inside: " + (", ".join(inside_any) or "none") + ".",
+        "against max position error, each relative to Fig. 12's axis ranges, one point per "
+        "setting; green: inside every panel. Settings inside: "
+        + (", ".join(inside_any) or "none") + ".",
         "Fig. 12: heading within ±0.2 rad, x, y, z within ±0.2, ±0.5, ±0.4 m."))
 
     # -- 4. prioritised vs weighted ---------------------------------------------------------
@@ -284,7 +285,7 @@ def run(out: Path, quick: bool = False) -> StudyResult:
 
 def _finish_time(r: SimulationResult, tol: float = 0.01) -> float:
     """First time after which the vehicle stays within ``tol`` [m] of the final waypoint."""
-    wp = np.asarray(r.metadata["path"]["waypoints_m"], float)[-1]
+    wp = r.waypoints[-1]
     d = np.linalg.norm(r.eta[:, :3] - wp, axis=1)
     outside = np.flatnonzero(d > tol)
     if outside.size == 0:

@@ -51,5 +51,5 @@ for label, overrides in settings.items():
     rows.append({"setting": label, "max_abs_heading_error_rad": mm["max_abs_heading_error_rad"],
                  **{f"max_abs_error_{a}_m": mm["max_abs_error_m"][a] for a in "xyz"}})
 sweep_tradeoff_plot(rows, load_paper_envelopes()["case2"],
-                    extra=[("fault-aware strategy", max(m["max_abs_error_m"].values()),
-                            m["max_abs_heading_error_rad"])])
+                    extra=[("fault-aware strategy (heading from its command)",
+                            m["max_abs_error_m"], m["max_abs_heading_error_rad"])])
