@@ -261,7 +261,12 @@ class FaultAwareGuidance:
         self._cache: dict[bytes, tuple[HorizontalCoupling, list[tuple[float, float]]]] = {}
         self.reset(model, path.start_time)
 
-    # -- the Guidance protocol -------------------------------------------------------------
+    @property
+    def waypoints(self) -> NDArray[np.float64]:
+        """(k, 3) waypoints of the path followed, NED [m] (recorded in the result)."""
+        return self.path.waypoints
+
+    # -- the Guidance protocol (auvctl.guidance.Guidance) ------------------------------------
     def reset(self, vehicle: Vehicle, t0: float) -> None:
         """Start a run: forget the heading command.
 

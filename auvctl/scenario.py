@@ -201,17 +201,19 @@ class Scenario:
         progress : callable, optional
             Progress callback, ``progress(dt)`` [s].
         **kwargs
-            Passed on to :func:`~auvctl.simulation.simulate` (e.g. ``health_estimator``).
+            Passed on to :func:`~auvctl.simulation.simulate` (e.g. ``health_estimator``);
+            ``guidance=`` replaces the scenario's guidance law (a
+            :class:`~auvctl.guidance.Guidance`, or None for the path itself).
         """
         alloc = allocator or self.make_allocator()
         meta = {"scenario": self.name, "scenario_file": self.file,
                 "scenario_description": self.description, "overrides": list(self.overrides),
                 "allocator_options": dict(self.allocator_options)}
         meta.update(kwargs.pop("metadata", {}))
-        if "guidance" not in kwargs:
-            kwargs["guidance"] = self.make_guidance()
+        guidance = kwargs.pop("guidance") if "guidance" in kwargs else self.make_guidance()
         return simulate(
-            self.vehicle, self.path, alloc, duration=self.duration, gains=self.gains,
+            self.vehicle, self.path if guidance is None else guidance, alloc,
+            duration=self.duration, gains=self.gains,
             faults=self.faults, ocean_current=self.ocean_current, options=self.options,
             eta0=self.eta0, nu0=self.nu0, metadata=meta, progress=progress, **kwargs)
 
