@@ -32,6 +32,7 @@ __all__ = [
     "NONDETERMINISTIC",
     "JSONL",
     "TABLE",
+    "LATER_COLUMNS",
     "read_rows",
     "read_table",
     "write_table",
@@ -41,6 +42,11 @@ __all__ = [
 JSONL = "runs.jsonl"
 #: Stem of the result table (``campaign.csv``, ``campaign.parquet``).
 TABLE = "campaign"
+#: Columns added after the first tables were written (strategies, swept settings,
+#: cross-track and per-axis errors); :func:`read_table` accepts a table without them.
+LATER_COLUMNS: tuple[str, ...] = (
+    "strategy", "setting", "max_cross_track_m", "max_heading_deviation_after_fault_rad",
+    "max_abs_error_x_m", "max_abs_error_y_m", "max_abs_error_z_m")
 
 
 @dataclass
@@ -332,7 +338,10 @@ def read_table(path: str | Path) -> list[dict]:
     with path.open(newline="") as fh:
         reader = csv.DictReader(fh)
         header = tuple(reader.fieldnames or ())
-        if header != COLUMNS:
+        # A table written before the columns of LATER_COLUMNS existed reads back with
+        # them None; any other difference is not a campaign table.
+        if header != COLUMNS and header != tuple(c for c in COLUMNS
+                                                 if c not in LATER_COLUMNS):
             raise ParameterError(f"{path}: not a campaign table (expected the columns "
                                  f"{', '.join(COLUMNS[:4])}, ...; got "
                                  f"{', '.join(header[:4])}, ...)")
