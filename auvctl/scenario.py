@@ -36,6 +36,10 @@ Layout (every key but ``name``, ``vehicle``, ``duration`` and ``path.waypoints``
     name = "pinv"                   # pinv, pinv-scaled, closed-form, qp, fast-qp
     # any other key is passed to the allocator (e.g. dof_weights = [1, 1, 1, 1, 1, 0.1])
 
+    [guidance]                      # optional; default "path"
+    name = "fault-aware"            # path, or fault-aware (auvctl.guidance_fault_aware)
+    damping_scale = [1, 1, 1, 1, 1, 1]   # error of the guidance's model damping (1 = exact)
+
     [simulation]
     control_rate = 10.0             # [Hz]
     substeps = 2                    # RK4 steps per control interval
@@ -123,6 +127,10 @@ class Scenario:
         Where the scenario was read from (``""`` if built in code).
     overrides : tuple of str
         The ``key=value`` overrides applied.
+    guidance : str
+        ``"path"`` or ``"fault-aware"`` (:data:`auvctl.guidance_fault_aware.GUIDANCE_NAMES`).
+    guidance_options : dict
+        Options of :func:`auvctl.guidance_fault_aware.make_guidance`.
     """
 
     name: str
@@ -141,6 +149,24 @@ class Scenario:
     source: str = ""
     file: str = ""
     overrides: tuple[str, ...] = ()
+    guidance: str = "path"
+    guidance_options: Mapping[str, Any] = field(default_factory=dict)
+
+    def make_guidance(self) -> Any:
+        """Build the scenario's guidance law (None for ``"path"``).
+
+        Raises
+        ------
+        ParameterError
+            If the guidance does not apply to the vehicle.
+        """
+        from .guidance_fault_aware import make_guidance
+
+        try:
+            return make_guidance(self.guidance, self.path, self.vehicle,
+                                 **dict(self.guidance_options))
+        except ParameterError as exc:
+            raise ParameterError(f"{self.file or self.name}: guidance: {exc}") from exc
 
     def make_allocator(self) -> Allocator:
         """Build the scenario's allocator for its vehicle.
@@ -176,7 +202,9 @@ class Scenario:
             Progress callback, ``progress(dt)`` [s].
         **kwargs
             Passed on to :func:`~auvctl.simulation.simulate` (e.g. ``health_estimator``,
-            or ``controller``, which then replaces the scenario's gains).
+            or ``controller``, which then replaces the scenario's gains); ``guidance=``
+            replaces the scenario's guidance law (a :class:`~auvctl.guidance.Guidance`, or
+            None for the path itself).
         """
         alloc = allocator or self.make_allocator()
         meta = {"scenario": self.name, "scenario_file": self.file,
@@ -185,8 +213,10 @@ class Scenario:
         meta.update(kwargs.pop("metadata", {}))
         # A controller of the caller's replaces the paper's law and its gains.
         gains = None if kwargs.get("controller") is not None else self.gains
+        guidance = kwargs.pop("guidance") if "guidance" in kwargs else self.make_guidance()
         return simulate(
-            self.vehicle, self.path, alloc, duration=self.duration, gains=gains,
+            self.vehicle, self.path if guidance is None else guidance, alloc,
+            duration=self.duration, gains=gains,
             faults=self.faults, ocean_current=self.ocean_current, options=self.options,
             eta0=self.eta0, nu0=self.nu0, metadata=meta, progress=progress, **kwargs)
 
@@ -379,6 +409,17 @@ def parse_scenario(
     allocator_options = {k: at.raw(k) for k in list(at.keys()) if k != "name"}
     at.finish()
 
+    gt = top.table("guidance", {})
+    from .guidance_fault_aware import GUIDANCE_NAMES
+
+    guidance = gt.string("name", "path", choices=GUIDANCE_NAMES)
+    guidance_options: dict[str, Any] = {}
+    if gt.has("damping_scale"):
+        guidance_options["damping_scale"] = gt.vector("damping_scale", 6, positive=True)
+    if gt.has("speed"):
+        guidance_options["speed"] = gt.number("speed", positive=True)
+    gt.finish()
+
     st = top.table("simulation", {})
     so = SimulationOptions()
     options = SimulationOptions(
@@ -425,10 +466,12 @@ def parse_scenario(
             raise ParameterError(f"{entry.where('kind')}: {exc}") from exc
     top.finish()
 
-    return Scenario(
+    scenario = Scenario(
         name=name, description=description, source=source, vehicle=vehicle, path=path,
         duration=duration, gains=gains, allocator=allocator,
         allocator_options=allocator_options, faults=FaultSchedule(tuple(faults)),
         ocean_current=current, options=options, eta0=eta0, nu0=nu0, file=file,
-        overrides=overrides,
+        overrides=overrides, guidance=guidance, guidance_options=guidance_options,
     )
+    scenario.make_guidance()  # a guidance that does not apply to the vehicle fails here
+    return scenario

@@ -49,6 +49,7 @@ __all__ = [
     "PX4Allocator",
     "RateLimitedAllocator",
     "DynamicAllocator",
+    "PrioritizedAllocator",
     "ALLOCATOR_NAMES",
     "ALLOCATORS",
     "AllocatorEntry",
@@ -76,7 +77,8 @@ class AllocatorEntry:
         Constructor options this name fixes (e.g. ``{"saturation": "scale"}``); the caller's
         options are added to them and may not override them.
     family : str
-        ``"paper"`` (the paper's pseudo-inverse family), ``"qp"`` (the weighted QP) or
+        ``"paper"`` (the paper's pseudo-inverse family), ``"qp"`` (the bounded QPs: weighted
+        and prioritised) or
         ``"literature"`` (the standard methods compared in ``docs/allocation.rst``).
     """
 
@@ -151,6 +153,9 @@ ALLOCATORS: Mapping[str, AllocatorEntry] = MappingProxyType({
     "dynamic": AllocatorEntry(
         "dynamic", "DynamicAllocator",
         "dynamic allocation (Härkegård): penalty on the thrust change", family="literature"),
+    "prioritized-qp": AllocatorEntry(
+        "prioritized", "PrioritizedAllocator",
+        "lexicographic: DOF priority levels, a DAQP solve per level", family="qp"),
 })
 
 #: Names accepted by :func:`make_allocator`, in the order of :data:`ALLOCATORS`.

@@ -36,6 +36,12 @@ Layout (units in brackets; every key but ``name`` and ``scenario`` is optional):
                                            # thruster coefficients about the model [-]
     detection_delays = [0.0]               # oracle: fault to allocator reconfiguration [s]
     health = ["oracle"]                    # "oracle" (the paper's) or "detector"
+    strategies = ["paper-pinv", "fault-aware"]   # instead of allocators: allocator and
+                                           # guidance together (auvctl.strategy.STRATEGIES);
+                                           # needs fault sets
+    settings = [{label = "v_max 0.1", set = ["controller.v_max=0.1"]}]
+                                           # swept settings: each a label and overrides of
+                                           # the base scenario (as `set`), one run each
 
     [detector]                             # health = "detector": auvctl.detection settings
     sensors = "current+speed"              # and any other DetectorSettings field
@@ -45,6 +51,9 @@ Layout (units in brackets; every key but ``name`` and ``scenario`` is optional):
     [success]
     final_error = 0.5                      # reached the end: final position error <= [m]
     max_error = 2.0                        # and max position error after the fault <= [m]
+    max_cross_track = 0.5                  # optional: and max distance to the path <= [m]
+    max_heading_deviation = 0.5            # optional: and max |heading - its command| after
+                                           # the fault <= [rad]
 """
 
 from __future__ import annotations
@@ -307,6 +316,45 @@ def parse_campaign(data: dict[str, Any], source_name: str = "<campaign>",
     ft.finish()
 
     ax = top.table("axes", {})
+    from ..strategy import STRATEGIES
+
+    strategies = _nonempty_list(ax, "strategies", [None])
+    if ax.has("strategies") and ax.has("allocators"):
+        raise ParameterError(f"{ax.where('strategies')}: give allocators or strategies, not "
+                             "both (a strategy names its allocator)")
+    for i, sname in enumerate(strategies):
+        if sname is not None and sname not in STRATEGIES:
+            raise ax.error(f"strategies[{i}]", "one of " + ", ".join(map(repr, STRATEGIES)),
+                           sname)
+    if ax.has("strategies") and sets == [()]:
+        raise ParameterError(f"{ax.where('strategies')}: a fault-tolerance map needs fault "
+                             "sets to fly each strategy through; give [faults] sets, or "
+                             "thrusters and sizes")
+    settings: list[dict[str, Any]] = [{"label": "", "set": []}]
+    bases = {"": base}
+    if ax.has("settings"):
+        settings, bases = [], {}
+        for i, entry in enumerate(_nonempty_list(ax, "settings", None)):
+            if not isinstance(entry, dict):
+                raise ax.error(f"settings[{i}]", "a table {label = '...', set = [...]}", entry)
+            sr = TableReader(entry, source_name, f"axes.settings[{i}]")
+            label = sr.string("label")
+            sets_ = sr.raw("set")
+            if not isinstance(sets_, list) or not all(isinstance(o, str) for o in sets_):
+                raise sr.error("set", "a list of 'key=value' strings", sets_)
+            sr.finish()
+            if label in bases:
+                raise sr.error("label", "a label not used by another setting", label)
+            try:
+                sb = parse_scenario(apply_overrides(read_toml(scen_path),
+                                                    [*overrides, *sets_]),
+                                    source_name=scen_path.name, base_dir=scen_path.parent,
+                                    file=str(scen_path), overrides=(*overrides, *sets_))
+            except ParameterError as exc:
+                raise ParameterError(f"{ax.where(f'settings[{i}]')} ({label!r}): "
+                                     f"{exc}") from exc
+            bases[label] = replace(sb, faults=FaultSchedule())
+            settings.append({"label": label, "set": list(sets_)})
     allocators = _nonempty_list(ax, "allocators", [base.allocator])
     for i, a in enumerate(allocators):
         if a not in ALLOCATOR_NAMES:
@@ -361,27 +409,40 @@ def parse_campaign(data: dict[str, Any], source_name: str = "<campaign>",
 
     st = top.table("success", {})
     success = {"final_error": st.number("final_error", 0.5, positive=True),
-               "max_error": st.number("max_error", 2.0, positive=True)}
+               "max_error": st.number("max_error", 2.0, positive=True),
+               "max_cross_track": st.number("max_cross_track", None, positive=True),
+               "max_heading_deviation": st.number("max_heading_deviation", None,
+                                                  positive=True)}
     st.finish()
     top.finish()
 
     # Expand.
-    def make_inputs(fs, tm, kind, alloc, hm, delay, cur, unc) -> dict:
+    def make_inputs(fs, tm, kind, alloc, hm, delay, cur, unc, strat=None,
+                    setting=settings[0]) -> dict:
         k, opts, label = kind
-        return {"fault_set": list(fs), "fault_time_s": float(tm) if fs else None,
-                "kind": k if fs else None, "kind_options": dict(opts) if fs else {},
-                "fault_kind": label if fs else "", "allocator": alloc, "health": hm,
-                "detection_delay_s": float(delay) if hm == "oracle" and fs else None,
-                "ocean_current": [float(x) for x in cur],
-                "parameter_uncertainty": float(unc)}
+        if strat is not None:
+            alloc = STRATEGIES[strat].allocator["name"]
+        inp = {"fault_set": list(fs), "fault_time_s": float(tm) if fs else None,
+               "kind": k if fs else None, "kind_options": dict(opts) if fs else {},
+               "fault_kind": label if fs else "", "allocator": alloc, "health": hm,
+               "detection_delay_s": float(delay) if hm == "oracle" and fs else None,
+               "ocean_current": [float(x) for x in cur],
+               "parameter_uncertainty": float(unc)}
+        # Only campaigns that use them carry these keys, so other run ids stay the same.
+        if strat is not None:
+            inp["strategy"] = strat
+        if setting["label"] or setting["set"]:
+            inp["setting"], inp["set"] = setting["label"], list(setting["set"])
+        return inp
 
     combos: list[dict] = []
     if mode == "grid":
         seen: set[str] = set()
-        for fs, tm, kind, alloc, hm, delay, cur, unc in itertools.product(
-                sets, times or [None], kinds, allocators, health, delays, currents, uncert):
+        for fs, tm, kind, alloc, hm, delay, cur, unc, strat, setting in itertools.product(
+                sets, times or [None], kinds, allocators, health, delays, currents, uncert,
+                strategies, settings):
             inp = make_inputs(fs, tm if tm is not None else 0.0, kind, alloc, hm, delay, cur,
-                              unc)
+                              unc, strat, setting)
             key = json.dumps(inp, sort_keys=True)
             if key not in seen:  # detector runs ignore the delay; fault-free runs the rest
                 seen.add(key)
@@ -396,12 +457,12 @@ def parse_campaign(data: dict[str, Any], source_name: str = "<campaign>",
             tm = (float(rng.uniform(*time_range)) if time_range else pick(times or [0.0]))
             combos.append(make_inputs(pick(sets), tm, pick(kinds), pick(allocators),
                                       pick(health), pick(delays), pick(currents),
-                                      pick(uncert)))
+                                      pick(uncert), pick(strategies), pick(settings)))
 
     runs = []
     for index, inp in enumerate(combos):
         spec = RunSpec(index=index, run_id=_run_id(index, inp), seed=_seed_for(seed, index),
-                       inputs=inp, scenario=base, detector=det,
+                       inputs=inp, scenario=bases[inp.get("setting", "")], detector=det,
                        success=success, stagger=stagger, source=source_name)
         run_scenario(spec)  # validate every run before anything runs
         runs.append(spec)
