@@ -1,8 +1,10 @@
-"""The report: run every study and write a self-contained HTML page of their results.
+"""The report: run every study and write a self-contained folder of their results.
 
 ``auvctl report --out DIR`` calls :func:`build_report`. Each study writes into its own
 subfolder ``DIR/<key>/``; ``DIR/index.html`` shows every figure with its caption and, where
-the paper shows the same thing, the paper's statement beside ours, then every table. A study
+the paper shows the same thing, the paper's statement beside ours, then every table. The folder is
+self-contained: the page links only to files inside it (relative links, no script, no
+font or style from the network), so ``DIR`` can be copied or zipped and opened offline. A study
 that fails does not stop the others: its section says what went wrong, and
 :func:`build_report` returns the failures so the CLI can exit non-zero.
 """
@@ -29,12 +31,16 @@ h1 { font-size: 1.7rem; } h2 { margin-top: 2.5rem; border-bottom: 1px solid #ddd
 figure { margin: 1.5rem 0; } figure img { max-width: 100%; border: 1px solid #eee; }
 figcaption { font-size: 0.95rem; color: #333; }
 figcaption .paper { display: block; color: #555; font-style: italic; }
-table { border-collapse: collapse; margin: 1rem 0; font-size: 0.9rem; }
+table { border-collapse: collapse; margin: 1rem 0; font-size: 0.9rem; max-width: 100%; }
 caption { caption-side: top; text-align: left; font-weight: 600; padding-bottom: 0.3rem; }
 caption .note { display: block; font-weight: normal; font-size: 0.85rem; color: #555; }
-td, th { border: 1px solid #ccc; padding: 0.25rem 0.5rem; text-align: right; }
+td, th { border: 1px solid #ccc; padding: 0.25rem 0.5rem; text-align: right;
+         overflow-wrap: anywhere; vertical-align: top; }
 td:first-child, th:first-child { text-align: left; }
-.table-wrap { overflow-x: auto; max-width: 100%; } .table-wrap td { white-space: nowrap; }
+.table-wrap { max-width: 100%; }
+table.comparisons { width: 100%; } table.comparisons td { text-align: left; }
+table.comparisons td.num { text-align: right; white-space: nowrap; }
+table.comparisons td.note { width: 45%; }
 details { margin: 1rem 0; } summary { cursor: pointer; font-weight: 600; }
 th { background: #f4f4f4; } .failed { color: #a00; } nav li { margin: 0.2rem 0; }
 .meta { color: #666; font-size: 0.9rem; }
@@ -153,11 +159,12 @@ def write_index(outcome: ReportOutcome, quick: bool) -> Path:
         parts.append(f"<p>{html.escape(r.intro)}</p>")
         if r.comparisons:
             rows = "".join(
-                f"<tr><td style='text-align:left'>{html.escape(c.quantity)}</td>"
-                f"<td>{html.escape(c.ours)}</td><td>{html.escape(c.paper)}</td>"
-                f"<td style='text-align:left'>{html.escape(c.note)}</td></tr>"
+                f"<tr><td>{html.escape(c.quantity)}</td>"
+                f"<td class='num'>{html.escape(c.ours)}</td><td>{html.escape(c.paper)}</td>"
+                f"<td class='note'>{html.escape(c.note)}</td></tr>"
                 for c in r.comparisons)
-            parts.append("<div class='table-wrap'><table><caption>Ours beside the paper"
+            parts.append("<div class='table-wrap'><table class='comparisons'><caption>"
+                         "Ours beside the paper"
                          "</caption><thead><tr><th>quantity</th><th>ours</th><th>paper</th>"
                          f"<th>note</th></tr></thead><tbody>{rows}</tbody></table></div>")
         parts.extend(_figure_html(r.key, f) for f in r.figures)

@@ -20,7 +20,12 @@ release = version = auvctl.__version__
 extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
+    # Formulas are typeset by MathJax 3 shipped with the built pages (the PyPI package
+    # sphinx-mathjax-offline copies it into _static/mathjax), so the docs render without
+    # network. Chosen over pre-rendering with sphinx.ext.imgmath, which would need LaTeX
+    # and dvipng on every machine that builds the docs and gives bitmaps that do not scale.
     "sphinx.ext.mathjax",
+    "sphinx-mathjax-offline",
     "sphinx.ext.intersphinx",
     "sphinx.ext.viewcode",
     "numpydoc",

@@ -13,8 +13,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         "report",
         help="reproduce the paper and our comparisons as an HTML report",
         description="Run every study (thruster tests, linear analysis, allocation, the "
-        "paper's Cases 1 and 2, fault cases, detection, campaigns) and write a "
-        "self-contained HTML report, OUT/index.html, with captioned figures and tables.",
+        "paper's Cases 1 and 2, fault cases, detection, campaigns) and write the HTML "
+        "report into the folder OUT: OUT/index.html with captioned figures and tables, "
+        "and one subfolder per study with its figures (PNG, SVG) and tables (CSV, "
+        "Markdown). The folder is self-contained: it links only to its own files and "
+        "opens offline once copied anywhere.",
     )
     add_out_argument(p, "out/report")
     p.add_argument("--quick", action="store_true",
