@@ -420,6 +420,7 @@ def test_figures_are_labelled_and_mark_the_faults(short_runs):
         error_comparison_plot,
         error_plot,
         path_plot,
+        plan_plot,
         thrust_plot,
     )
 
@@ -430,12 +431,25 @@ def test_figures_are_labelled_and_mark_the_faults(short_runs):
     assert lo > hi                                   # depth drawn downwards
     fig = thrust_plot(r)
     panels = [a for a in fig.axes if a.get_visible()]
-    assert [a.get_title(loc="left") for a in panels] == ["T1", "T2", "T3", "T4", "T5", "T6"]
+    # One panel per thruster; a faulty thruster's title names its fault.
+    assert [a.get_title(loc="left").split(":")[0] for a in panels] == [
+        "T1", "T2", "T3", "T4", "T5", "T6"]
+    faulty = {f.thruster for f in r.faults}
+    assert {a.get_title(loc="left").split(":")[0] for a in panels
+            if "fault at" in a.get_title(loc="left")} == faulty
     assert all(a.get_ylabel().endswith("[N]") for a in panels)
-    # Two dotted fault lines (3.03 s, 7.57 s) on every panel.
+    # Two fault lines (3.03 s, 7.57 s) on every panel.
     for a in panels:
-        xs = sorted(ln.get_xdata()[0] for ln in a.get_lines() if ln.get_linestyle() == ":")
+        xs = sorted(ln.get_xdata()[0] for ln in a.get_lines() if ln.get_gid() == "fault")
         assert_allclose(xs, [3.03, 7.57])
+    # Plan view: one heading arrow per mark, pointing along the body x axis (north for
+    # psi = 0, so (east, north) components (sin psi, cos psi)).
+    ax_plan = plan_plot(r, n_marks=10)
+    q = next(c for c in ax_plan.collections if c.__class__.__name__ == "Quiver")
+    k = np.linspace(0, len(r.t) - 1, 10).round().astype(int)
+    assert_allclose(q.U, np.sin(r.eta[k, 5]), atol=1e-12)
+    assert_allclose(q.V, np.cos(r.eta[k, 5]), atol=1e-12)
+    assert ax_plan.get_xlabel() == "y (east) [m]"
     fig2 = error_plot(r)
     assert sorted(a.get_ylabel().split(" ")[0] for a in fig2.axes) == sorted([
         "x", "y", "z", "roll", "pitch", "heading"])

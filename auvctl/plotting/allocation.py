@@ -127,6 +127,9 @@ def attainable_set_plot(
 def fault_volume_plot(table: Table, ax: Axes | None = None, top: int | None = None) -> Axes:
     """Bar chart of the relative attainable volume (X, Y, N projection and full) per case.
 
+    A volume of exactly zero (a DOF lost, so the set is flat) has no bar; it is marked by a
+    "0" on the axis in the bar's colour, so it is not read as a missing value.
+
     Parameters
     ----------
     table : Table
@@ -148,12 +151,18 @@ def fault_volume_plot(table: Table, ax: Axes | None = None, top: int | None = No
         if ax is None:
             _, ax = plt.subplots(figsize=(max(6.0, 0.28 * len(rows)), 3.6), layout="constrained")
         x = np.arange(len(rows))
-        ax.bar(x - 0.2, xyn, 0.4, label="projection on X, Y, N", color="tab:blue")
-        ax.bar(x + 0.2, full, 0.4, label="full (range of healthy B)", color="tab:orange")
+        for dx, vals, label, color in ((-0.2, xyn, "projection on X, Y, N", "tab:blue"),
+                                       (0.2, full, "full (range of healthy B)", "tab:orange")):
+            vals = np.asarray(vals, dtype=float)
+            ax.bar(x + dx, vals, 0.4, label=label, color=color)
+            for xi in x[vals <= 0.0]:
+                ax.text(xi + dx, 0.01, "0", color=color, ha="center", va="bottom",
+                        fontsize=7, fontweight="bold", gid="zero-volume")
         ax.set_xticks(x, names, rotation=70, fontsize=7)
         ax.set_ylabel("relative attainable volume [-]")
         ax.set_xlabel("failed thrusters")
         ax.set_ylim(0, 1.05)
         ax.legend()
-        ax.set_title("Attainable volume left by each fault case (healthy = 1)", fontsize=10)
+        ax.set_title("Attainable volume left by each fault case (healthy = 1; "
+                     "0: a DOF is lost)", fontsize=10)
     return ax

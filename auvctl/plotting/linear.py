@@ -191,6 +191,10 @@ def step_panels_plot(
     return fig
 
 
+#: Line styles of successive Bode curves, so curves on top of each other stay apart.
+_BODE_LINES = ("-", "--", "-.", ":")
+
+
 def bode_magnitude_phase_plot(
     systems: Mapping[str, ct.LTI], omega: ArrayLike | None = None,
     units: str = "", fig: plt.Figure | None = None, title: str | None = None,
@@ -209,7 +213,9 @@ def bode_magnitude_phase_plot(
     fig : matplotlib.figure.Figure, optional
     title : str, optional
     styles : mapping of str to str, optional
-        Matplotlib format string per label.
+        Matplotlib format string per label. Curves without one get solid, dashed,
+        dash-dotted and dotted lines in turn, each drawn narrower than the one before, so a
+        curve that lies on another (e.g. phases that differ by a degree) stays visible.
 
     Returns
     -------
@@ -224,11 +230,12 @@ def bode_magnitude_phase_plot(
         for c, (label, sys) in enumerate(systems.items()):
             w = omega if not sys.isdtime(strict=True) else omega[omega <= np.pi / sys.dt]
             H = np.asarray(ct.frequency_response(sys, w).complex).ravel()
-            fmt = styles.get(label, "-")
+            fmt = styles.get(label, _BODE_LINES[c % len(_BODE_LINES)])
             color = _COLORS[c % len(_COLORS)]
+            lw = max(2.8 - 0.5 * c, 1.0)
             mag = 20 * np.log10(np.maximum(np.abs(H), 1e-300))
-            ax_m.semilogx(w, mag, fmt, color=color, label=label)
-            ax_p.semilogx(w, np.degrees(np.unwrap(np.angle(H))), fmt, color=color)
+            ax_m.semilogx(w, mag, fmt, color=color, lw=lw, label=label)
+            ax_p.semilogx(w, np.degrees(np.unwrap(np.angle(H))), fmt, color=color, lw=lw)
         ax_m.set_ylabel(f"magnitude [dB{' re 1 ' + units if units else ''}]")
         ax_p.set_ylabel("phase [deg]")
         ax_p.set_xlabel("frequency ω [rad/s]")

@@ -1,6 +1,7 @@
 """Figures of closed-loop runs in the paper's style (Figs. 7-12).
 
 - :func:`path_plot`: the 3-D path against the reference (paper Figs. 7 and 10);
+- :func:`plan_plot`: the same path seen from above, with the vehicle's heading marked;
 - :func:`thrust_plot`: each thruster's force against time (Figs. 8 and 11);
 - :func:`error_plot`: the tracking error of each degree of freedom (Figs. 9 and 12);
 - :func:`error_comparison_plot`: the same errors for several runs on shared axes.
@@ -19,7 +20,7 @@ import numpy as np
 from ..results import FaultRecord, SimulationResult
 from ._style import THRUSTER_COLORS, style
 
-__all__ = ["path_plot", "thrust_plot", "error_plot", "error_comparison_plot"]
+__all__ = ["path_plot", "plan_plot", "thrust_plot", "error_plot", "error_comparison_plot"]
 
 _DOF_LABELS = (
     ("x error [m]", "m"), ("y error [m]", "m"), ("z error [m]", "m"),
@@ -46,7 +47,8 @@ def _fault_label(fault: FaultRecord) -> str:
 
 def _mark_faults(ax: plt.Axes, result: SimulationResult, label: bool = False) -> None:
     for i, fault in enumerate(result.faults):
-        ax.axvline(fault.time, color="0.25", lw=0.9, ls=":",
+        # Darker and wider than the grid, which a fault time often falls on.
+        ax.axvline(fault.time, color="0.15", lw=1.2, ls=(0, (2, 2)), zorder=2.5, gid="fault",
                    label=("fault" if i == 0 else None) if label else None)
         delay = fault.detection_delay
         if delay:
@@ -111,12 +113,69 @@ def path_plot(result: SimulationResult, ax: plt.Axes | None = None) -> plt.Axes:
     return ax
 
 
+def plan_plot(result: SimulationResult, ax: plt.Axes | None = None,
+              n_marks: int = 24) -> plt.Axes:
+    """The path seen from above (north up, east right) with heading marks.
+
+    A 3-D view cannot show where the vehicle points; this one can. Arrows along the
+    vehicle's track show its heading ``psi`` (the direction of the body x axis) at
+    ``n_marks`` evenly spaced times, each coloured by time, so a turn after a fault is seen
+    where it happens. Fault points are marked as in :func:`path_plot`.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A closed-loop run.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; a new 6.5 x 5.5 in figure if omitted.
+    n_marks : int, default 24
+        Number of heading arrows.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    with style():
+        if ax is None:
+            _, ax = plt.subplots(figsize=(6.5, 5.5), layout="constrained")
+        ref, pos = result.eta_ref[:, :2], result.eta[:, :2]
+        # North (x) up and east (y) right: plot (y, x).
+        ax.plot(ref[:, 1], ref[:, 0], color="0.35", ls="--", lw=1.2, label="reference")
+        ax.plot(pos[:, 1], pos[:, 0], color="tab:blue", lw=1.6, label="vehicle")
+        wp = result.waypoints
+        if wp.size:
+            ax.plot(wp[:, 1], wp[:, 0], "o", color="0.35", ms=4, label="waypoints")
+        span = max(float(np.ptp(pos[:, 0])), float(np.ptp(pos[:, 1])),
+                   float(np.ptp(ref[:, 0])), float(np.ptp(ref[:, 1])), 1.0)
+        k = np.linspace(0, len(result.t) - 1, n_marks).round().astype(int)
+        psi = result.eta[k, 5]
+        arrows = ax.quiver(pos[k, 1], pos[k, 0], np.sin(psi), np.cos(psi), result.t[k],
+                           cmap="viridis", angles="xy", scale_units="xy",
+                           scale=1.0 / (0.07 * span), width=0.005, zorder=3)
+        plt.colorbar(arrows, ax=ax, label="time t [s] (arrow: heading)", shrink=0.8)
+        for i, fault in enumerate(result.faults):
+            j = min(int(np.searchsorted(result.t, fault.time)), len(result.t) - 1)
+            ax.plot(pos[j, 1], pos[j, 0], "x", color="black", ms=8, mew=1.8,
+                    label="faults" if i == 0 else None)
+            ax.annotate(f"{fault.thruster} ({fault.time:g} s)", (pos[j, 1], pos[j, 0]),
+                        xytext=(6, 4), textcoords="offset points", fontsize=8)
+        ax.plot(*pos[0, ::-1], "o", color="tab:green", ms=6, label="start")
+        ax.plot(*pos[-1, ::-1], "s", color="tab:red", ms=6, label="end")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("y (east) [m]")
+        ax.set_ylabel("x (north) [m]")
+        ax.legend(loc="best", fontsize=8)
+        ax.set_title("Plan view with heading: " + _title(result), fontsize=10)
+    return ax
+
+
 def thrust_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.Figure:
     """Each thruster's delivered force against time (paper Figs. 8 and 11).
 
     One panel per thruster; the commanded thrust is drawn thin, the bounds implied by the
     voltage limit dashed, intervals where the allocator put the thruster at a bound shaded,
-    and fault times dotted.
+    and fault times dotted. A failed thruster's panel is hatched from its fault on and its
+    title says so, so a fault stays visible where the thrust was already zero.
 
     Parameters
     ----------
@@ -148,7 +207,13 @@ def thrust_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.
                                 alpha=0.15, transform=ax.get_xaxis_transform(),
                                 label="at a bound")
             _mark_faults(ax, result, label=True)
-            ax.set_title(name, fontsize=10, loc="left")
+            own = [f for f in result.faults if f.thruster == name]
+            for f in own:
+                ax.axvspan(f.time, result.t[-1] if f.end_time is None else f.end_time,
+                           facecolor="none", edgecolor="0.75", hatch="//", lw=0,
+                           label="faulty thruster")
+            ax.set_title(name + "".join(f": {f.kind} fault at {f.time:g} s" for f in own),
+                         fontsize=10, loc="left", color="black" if not own else "tab:red")
             ax.set_ylabel(f"T{i + 1} thrust [N]" if name == f"T{i + 1}" else f"{name} [N]")
             lim = float(np.max(np.abs(result.thrust[:, i]))) if result.thrust.size else 1.0
             lim = max(lim, float(np.max(np.abs(result.thrust_command[:, i]))), 1.0)

@@ -8,17 +8,33 @@ from pathlib import Path
 import numpy as np
 
 from ..allocation import ALLOCATOR_NAMES, make_allocator
+from ..allocation.attainable import attainable_set
 from ..allocation.compare import attainable_demands, compare_allocators
 from ..allocation.faultcases import fault_case_table
+from ..allocation.pinv import PseudoInverseAllocator
 from ..health import ThrusterHealth
 from ..params import load_vehicle
 from ..plotting._style import save_figure
 from ..plotting.allocation import attainable_set_plot, fault_volume_plot
+from ..vehicle import configuration_matrix
 from . import FigureOut, StudyResult, TableOut
 
 __all__ = ["TITLE", "run"]
 
 TITLE = "Thrust allocation: fault cases, attainable sets, pseudo-inverse against QP"
+
+
+def _demands_caption(vehicle, failed: list[str], demands: np.ndarray) -> str:
+    """What the demand markers of :func:`attainable_set_plot` show, with their counts."""
+    s = PseudoInverseAllocator(vehicle).setup(ThrusterHealth.from_failed(vehicle, failed))
+    dofs = [0, 1, 5]
+    B = configuration_matrix(vehicle.thrusters)
+    met = int(np.sum(attainable_set(B[dofs], s.lb, s.ub).contains(demands[:, dofs], tol=1e-9)))
+    if met == 0:
+        return (f"Red crosses: {len(demands)} demands drawn from the healthy set, none of "
+                "which is still met exactly: a flat set holds almost no demand.")
+    return (f"Markers: {len(demands)} demands drawn from the healthy set; {met} are still "
+            f"met exactly (green dots), {len(demands) - met} are out of reach (red crosses).")
 
 
 def run(out: Path, quick: bool = False) -> StudyResult:
@@ -63,14 +79,15 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         save_figure(ax, out / stem)
         result.figures.append(FigureOut(
             stem, f"Horizontal attainable set (X, Y, N) of the healthy vehicle (grey) and "
-                  f"{text}. Dots: demands from the healthy set; green ones are still met "
-                  "exactly.",
+                  f"{text}. {_demands_caption(paper, failed, demands)}",
             "Section III: one horizontal fault keeps all three DOFs; two of them couple yaw "
             "(Eq. 23)." if len(failed) == 2 else ""))
     save_figure(fault_volume_plot(table, top=22), out / "fault_volumes")
     result.figures.append(FigureOut(
         "fault_volumes", "Attainable volume left by each fault set with up to two failed "
-                         "thrusters, relative to the healthy vehicle."))
+                         "thrusters, relative to the healthy vehicle. A '0' instead of a bar "
+                         "is a volume of exactly zero: the set is flat because a DOF is "
+                         "lost (e.g. any vertical thruster for the full set)."))
 
     taus = attainable_demands(paper, n_demands, seed=2)
     allocators = [make_allocator(name, paper) for name in ALLOCATOR_NAMES]

@@ -5,8 +5,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from ..plotting._style import save_figure
-from ..plotting.simulation import error_comparison_plot, error_plot, path_plot, thrust_plot
+from ..plotting.simulation import (
+    error_comparison_plot,
+    error_plot,
+    path_plot,
+    plan_plot,
+    thrust_plot,
+)
 from ..scenario import load_scenario
 from ..tables import Table
 from . import Comparison, FigureOut, StudyResult, TableOut
@@ -51,7 +59,11 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         save_figure(path_plot(res), out / f"{key}_path")
         save_figure(thrust_plot(res), out / f"{key}_thrust")
         save_figure(error_plot(res), out / f"{key}_error")
+    save_figure(plan_plot(c2), out / "case2_plan")
     m1, m2 = c1.metrics(), c2.metrics()
+    speed = float(load_scenario("paper-case2").path.speed)
+    peak2 = max(m2["max_abs_thrust_N"].items(), key=lambda kv: kv[1])
+    k_peak = int(np.argmax(np.abs(c2.thrust[:, c2.thruster_names.index(peak2[0])])))
     e1, e2 = m1["max_abs_error_m"], m2["max_abs_error_m"]
     result.figures += [
         FigureOut("case1_path", "Case 1: the vehicle (solid) against the reference (dashed) "
@@ -67,8 +79,19 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         FigureOut("case2_path", "Case 2: T4 fails at 100 s, T1 at 200 s; the vehicle "
                   f"against the reference; it ends {m2['final_position_error_m']:.2f} m short "
                   "of the last waypoint.", "Fig. 10: the path is still tracked."),
-        FigureOut("case2_thrust", "Case 2: thrust of each thruster; the failed ones are "
-                  "exactly zero from their fault time.", "Fig. 11."),
+        FigureOut("case2_plan", "Case 2 seen from above, arrows showing where the vehicle "
+                  "points: the heading holds through T4's fault and turns after T1's, as "
+                  "the error figure's heading panel shows.",
+                  "Fig. 10 shows the 3-D path only; the paper does not show the heading."),
+        FigureOut("case2_thrust", "Case 2: thrust of each thruster; a faulty thruster's "
+                  "panel is hatched from its fault time, from which its thrust is exactly "
+                  "zero. T4 (sway) gives nothing before its fault either: the path has no "
+                  "sideways leg before 166 s. The largest thrust, "
+                  f"{peak2[1]:.1f} N ({peak2[0]} at {c2.t[k_peak]:.0f} s), is at a corner of "
+                  "the path: thrusts scale with the reference speed, "
+                  f"{speed:g} m/s here, which the paper does not give (docs, 'Reproducing "
+                  "the paper', Figs. 10-12).",
+                  "Fig. 11: peaks of about 50 N."),
         FigureOut("case2_error", f"Case 2: error per degree of freedom; max |x, y, z| error "
                   f"{e2['x']:.2f}, {e2['y']:.2f}, {e2['z']:.3f} m; the heading is lost after "
                   f"T1 fails (max {m2['max_abs_heading_error_rad']:.2f} rad) because T2 and T3 "
