@@ -38,6 +38,7 @@ __all__ = [
     "ThrusterParams",
     "thruster_rhs",
     "armature_current",
+    "current_limited_voltage",
     "motor_torque",
     "thrust",
     "propeller_torque",
@@ -146,6 +147,49 @@ def armature_current(n: ArrayLike, V: ArrayLike, p: ThrusterParams) -> NDArray[n
         Thruster parameters.
     """
     return (np.asarray(V, dtype=float) - TWO_PI * p.Km * np.asarray(n, dtype=float)) / p.Ra
+
+
+def current_limited_voltage(n: ArrayLike, V: ArrayLike, p: ThrusterParams,
+                            I_max: ArrayLike | None = None) -> NDArray[np.float64]:
+    """Voltage a current-limiting driver applies so that ``|i_a| <= I_max`` [V].
+
+    The paper's driver has no current limit (``I_max = None``, the default: ``V`` is
+    returned unchanged). With one, the driver lowers the magnitude of its output so that the
+    armature current of Eq. 10 stays within the limit:
+    ``V_out = clip(V, 2 pi Km n - Ra I_max, 2 pi Km n + Ra I_max)``. It only ever reduces
+    ``|V|`` toward the back-EMF, so at a voltage reversal the current, which Eq. 10 would put
+    at about ``-2 V_max / Ra``, is held at ``-I_max`` while the rotor slows.
+
+    Parameters
+    ----------
+    n : (m,) array_like
+        Propeller speeds [rps].
+    V : (m,) array_like
+        Demanded voltages, already within ``+-V_max`` [V].
+    p : ThrusterParams
+        Thruster parameters.
+    I_max : float or (m,) array_like, optional
+        Current limit [A], positive; ``None`` for no limit (the paper's model).
+
+    Returns
+    -------
+    (m,) ndarray
+        Applied voltages [V].
+
+    Raises
+    ------
+    ParameterError
+        For a limit that is not positive and finite.
+    """
+    V = np.asarray(V, dtype=float)
+    if I_max is None:
+        return V
+    I_max = np.asarray(I_max, dtype=float)
+    if not np.all(np.isfinite(I_max)) or np.any(I_max <= 0):
+        raise ParameterError(
+            f"current limit I_max: expected positive finite values [A], got {I_max.tolist()}")
+    emf = TWO_PI * p.Km * np.asarray(n, dtype=float)
+    return np.clip(V, emf - p.Ra * I_max, emf + p.Ra * I_max)
 
 
 def motor_torque(n: ArrayLike, V: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:

@@ -28,6 +28,7 @@ from .faults import ThrusterCondition, condition_for
 from .thruster import (
     ThrusterParams,
     armature_current,
+    current_limited_voltage,
     electrical_power,
     rotor_step,
     steady_speed,
@@ -106,6 +107,8 @@ class ThrusterTestResult:
         Armature current [A].
     power : (k,) ndarray
         Electrical power [W].
+    current_limit : float or None
+        Driver current limit of the run [A]; ``None``: none (the paper's driver).
     """
 
     kind: str
@@ -117,6 +120,7 @@ class ThrusterTestResult:
     thrust: NDArray[np.float64]
     current: NDArray[np.float64]
     power: NDArray[np.float64]
+    current_limit: float | None = None
 
     def columns(self) -> dict[str, NDArray[np.float64]]:
         """The time series keyed by CSV column name (with units)."""
@@ -140,6 +144,7 @@ def run_thruster_test(
     duration: float | None = None,
     samples_per_second: float = 200.0,
     n0: float = 0.0,
+    current_limit: float | None = None,
 ) -> ThrusterTestResult:
     """Integrate one thruster's rotor dynamics under a voltage waveform.
 
@@ -160,6 +165,10 @@ def run_thruster_test(
         Output sampling rate [1/s].
     n0 : float, default 0
         Initial propeller speed [rps].
+    current_limit : float, optional
+        Driver current limit [A] (:func:`auvctl.thruster.current_limited_voltage`); the
+        default ``None`` is the paper's driver, without one. With a limit, ``voltage`` in
+        the result is what the driver applies.
 
     Returns
     -------
@@ -198,12 +207,14 @@ def run_thruster_test(
         mid = 0.5 * (t0 + t1)
         if kind == "triangle":
             def rhs(t, n):
-                return thruster_rhs(t, n, applied(np.array([t]))[0], p)
+                V_t = applied(np.array([t]))[0]
+                return thruster_rhs(t, n, current_limited_voltage(n, V_t, p, current_limit), p)
         else:
             v_seg = float(applied(np.array([mid]))[0])
 
             def rhs(t, n, v_seg=v_seg):
-                return thruster_rhs(t, n, v_seg, p)
+                return thruster_rhs(t, n, current_limited_voltage(n, v_seg, p, current_limit),
+                                    p)
         mask = (t_out >= t0) & ((t_out < t1) | (t1 == duration))
         t_eval = np.union1d(t_out[mask], [t1])
         sol = solve_ivp(rhs, (t0, t1), [n_start], t_eval=t_eval, rtol=1e-10, atol=1e-10)
@@ -214,10 +225,12 @@ def run_thruster_test(
     V = applied(t_out)
     if kind == "square":
         V[-1] = applied(np.array([0.5 * (corners[-2] + corners[-1])]))[0]
+    V = current_limited_voltage(n_out, V, p, current_limit)
     return ThrusterTestResult(
         kind=kind, amplitude=float(amplitude), period=float(period), t=t_out, voltage=V,
         speed=n_out, thrust=thrust(n_out, p), current=armature_current(n_out, V, p),
         power=electrical_power(n_out, V, p),
+        current_limit=None if current_limit is None else float(current_limit),
     )
 
 

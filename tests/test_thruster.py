@@ -11,6 +11,7 @@ from auvctl.exceptions import InputError, ParameterError
 from auvctl.thruster import (
     ThrusterParams,
     armature_current,
+    current_limited_voltage,
     electrical_power,
     motor_torque,
     propeller_torque,
@@ -141,3 +142,42 @@ def test_thruster_params_reject_nonpositive():
         ThrusterParams(Ra=0.0, Km=0.362, Jp=0.1, Tnn=0.78896, Qnn=0.0604, V_max=24.0)
     with pytest.raises(ParameterError, match="Jp"):
         ThrusterParams(Ra=0.07, Km=0.362, Jp=float("nan"), Tnn=0.78896, Qnn=0.0604, V_max=24.0)
+
+
+def test_square_wave_current_spike_at_reversal_is_eq10_by_hand():
+    # Just before the reversal at 4 s the rotor is at its 24 V steady speed; the first sample
+    # after it takes -24 V against that back-EMF. Eq. 10 by hand with Table I's Km = 0.362,
+    # Ra = 0.072: i = (-24 - 2 pi 0.362 n_ss) / 0.072 with n_ss = steady_speed(24). The rotor
+    # barely slows in one 5 ms sample (time constant 50 ms), so the sampled minimum is within
+    # 0.5 % of the instantaneous value.
+    sq = run_thruster_test(P, "square", 24.0, 8.0)
+    n_ss = float(steady_speed(24.0, P))
+    i_hand = (-24.0 - 2 * np.pi * 0.362 * n_ss) / 0.072
+    assert i_hand == pytest.approx(-650.0, abs=1.0)      # the figure caption's -650 A
+    assert sq.current.min() == pytest.approx(i_hand, rel=5e-3)
+
+
+def test_current_limit_is_off_by_default_and_bounds_the_current():
+    V = np.array([24.0, -24.0, 3.0])
+    n = np.array([0.0, 10.0, 2.0])
+    # No limit: the voltage passes through unchanged (the paper's driver).
+    assert_allclose(current_limited_voltage(n, V, P), V)
+    # With a limit, Eq. 10 evaluated at the applied voltage is within +-I_max, and a demand
+    # already within the limit is not touched (third entry: (3 - 2 pi 0.362 2) / 0.072 =
+    # -21.5 A, inside 40 A).
+    Va = current_limited_voltage(n, V, P, 40.0)
+    i = armature_current(n, Va, P)
+    assert np.all(np.abs(i) <= 40.0 + 1e-9)
+    assert_allclose(i[:2], [40.0, -40.0], rtol=1e-12)  # both saturate at the limit
+    assert Va[2] == V[2]
+    with pytest.raises(ParameterError, match="current limit"):
+        current_limited_voltage(n, V, P, 0.0)
+    # In the square-wave test the limit holds at every sample, slows the reversal, and leaves
+    # the steady thrust (79.2 N at 24 V, where the current is 16.8 A < 40 A) unchanged.
+    free = run_thruster_test(P, "square", 24.0, 8.0)
+    lim = run_thruster_test(P, "square", 24.0, 8.0, current_limit=40.0)
+    assert np.max(np.abs(lim.current)) <= 40.0 * (1 + 1e-9)
+    assert np.max(np.abs(lim.thrust)) == pytest.approx(np.max(np.abs(free.thrust)), rel=1e-6)
+    k = int(np.argmax(lim.t >= 3.99))                      # steady, just before reversal
+    assert lim.thrust[k] == pytest.approx(free.thrust[k], rel=1e-6)
+    assert step_rise_time(P, 24.0) < lim.t[int(np.argmax(lim.thrust >= 0.63 * 79.2))]

@@ -161,8 +161,9 @@ def fault_volume_plot(table: Table, ax: Axes | None = None, top: int | None = No
         ax.set_xticks(x, names, rotation=70, fontsize=7)
         ax.set_ylabel("relative attainable volume [-]")
         ax.set_xlabel("failed thrusters")
-        ax.set_ylim(0, 1.05)
-        ax.legend()
+        ax.set_ylim(0, 1.25)
+        ax.set_yticks(np.linspace(0.0, 1.0, 6))
+        ax.legend(loc="upper center", ncols=2)
         ax.set_title("Attainable volume left by each fault case (healthy = 1; "
                      "0: a DOF is lost)", fontsize=10)
     return ax

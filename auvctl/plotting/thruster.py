@@ -17,14 +17,15 @@ _TITLES = {
 
 
 def thruster_test_plot(result: ThrusterTestResult, fig: plt.Figure | None = None) -> plt.Figure:
-    """Voltage and thrust against time, stacked, as in the paper's Figs. 4-5.
+    """Voltage, thrust and armature current against time, stacked (the paper's Figs. 4-5
+    show the first two).
 
     Parameters
     ----------
     result : ThrusterTestResult
         Output of :func:`auvctl.thruster_runs.run_thruster_test`.
     fig : matplotlib.figure.Figure, optional
-        Figure to draw on; a new one (7 x 4.5 in) if omitted.
+        Figure to draw on; a new one (7 x 6 in) if omitted.
 
     Returns
     -------
@@ -32,17 +33,24 @@ def thruster_test_plot(result: ThrusterTestResult, fig: plt.Figure | None = None
     """
     with style():
         if fig is None:
-            fig = plt.figure(figsize=(7.0, 4.5), layout="constrained")
-        ax_v, ax_t = fig.subplots(2, 1, sharex=True)
+            fig = plt.figure(figsize=(7.0, 6.0), layout="constrained")
+        ax_v, ax_t, ax_i = fig.subplots(3, 1, sharex=True)
         ax_v.plot(result.t, result.voltage, color="tab:blue")
         ax_v.set_ylabel("voltage V [V]")
         ax_t.plot(result.t, result.thrust, color="tab:red")
         ax_t.set_ylabel("thrust T [N]")
-        ax_t.set_xlabel("time t [s]")
+        ax_i.plot(result.t, result.current, color="tab:purple")
+        ax_i.set_ylabel("current i_a [A]")
+        ax_i.set_xlabel("time t [s]")
+        k = int(abs(result.current).argmax())
+        ax_i.set_title(f"peak |i_a| = {abs(result.current[k]):.0f} A at t = {result.t[k]:g} s",
+                       loc="right", fontsize=9)
         peak = abs(result.thrust).max()
         ax_t.axhline(peak, color="0.5", lw=0.8, ls="--")
         ax_t.axhline(-peak, color="0.5", lw=0.8, ls="--")
         ax_t.set_title(f"peak |T| = {peak:.1f} N (dashed)", loc="right", fontsize=9)
         fig.suptitle(_TITLES.get(result.kind, result.kind)
-                     + f": ±{result.amplitude:g} V, period {result.period:g} s")
+                     + f": ±{result.amplitude:g} V, period {result.period:g} s"
+                     + ("" if result.current_limit is None
+                        else f", driver current limit {result.current_limit:g} A"))
     return fig

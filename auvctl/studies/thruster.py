@@ -16,6 +16,10 @@ from . import Comparison, FigureOut, StudyResult, TableOut
 
 __all__ = ["TITLE", "run"]
 
+#: Driver current limit of the second square-wave figure [A]: an example, about 2.4 times
+#: the 16.8 A the thruster draws at full speed; the paper's driver has none.
+_CURRENT_LIMIT = 40.0
+
 TITLE = "Thruster model: triangular and square ±24 V inputs (paper Figs. 4-5)"
 
 
@@ -49,12 +53,29 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         "Fig. 4: thrust of magnitude around 80 N."))
     sq = run_thruster_test(p, "square", 24.0, 8.0)
     save_figure(thruster_test_plot(sq), out / "thruster_square")
+    k_rev = int(np.argmin(sq.current))
     result.figures.append(FigureOut(
         "thruster_square",
         f"Square ±24 V input, period 8 s: a fast first-order-like transient after each jump "
         f"(63 % thrust rise time {step_rise_time(p, 24.0) * 1e3:.0f} ms from rest), then "
-        f"±{abs(sq.thrust).max():.1f} N.",
-        "Fig. 5: thrust of magnitude around 80 N, fast transient."))
+        f"±{abs(sq.thrust).max():.1f} N. At each reversal the current spikes to "
+        f"±{abs(sq.current[k_rev]):.0f} A (e.g. {sq.current[k_rev]:.0f} A at {sq.t[k_rev]:g} s), "
+        "against "
+        f"{float(armature_current(steady_speed(24.0, p), 24.0, p)):.1f} A in steady state: "
+        "the full -24 V meets the back-EMF of the spinning rotor across Ra = "
+        f"{float(p.Ra):g} ohm (Eq. 10). The paper's model, like this one, has no driver "
+        "current limit; the next figure adds one.",
+        "Fig. 5: thrust of magnitude around 80 N, fast transient; no current shown."))
+    limited = run_thruster_test(p, "square", 24.0, 8.0, current_limit=_CURRENT_LIMIT)
+    save_figure(thruster_test_plot(limited), out / "thruster_square_current_limit")
+    k63 = int(np.argmax(limited.thrust >= 0.63 * limited.thrust.max()))
+    result.figures.append(FigureOut(
+        "thruster_square_current_limit",
+        f"The same square input through a driver that limits the current to "
+        f"{_CURRENT_LIMIT:g} A (an option of the thruster runs, off by default as in the "
+        "paper): the driver lowers its voltage while the rotor reverses, and the thrust "
+        f"takes {limited.t[k63]:.2f} s instead of {step_rise_time(p, 24.0):.2f} s to reach "
+        "63 % from rest; the steady thrust is unchanged."))
 
     table = Table(["voltage [V]", "speed [rps]", "thrust [N]", "current [A]",
                    "time constant [s]"],
