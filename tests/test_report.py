@@ -108,3 +108,85 @@ def test_a_failing_study_loses_nothing_else(tmp_path, monkeypatch):
     assert "broken: failed" in page and "the solver exploded" in page
     assert "Traceback" in (tmp_path / "broken" / "error.txt").read_text()
     assert (tmp_path / "thruster" / "thruster_square.png").exists()
+
+
+# --- The page as a reader sees it: a real headless browser ---------------------------------
+
+#: Appended to a copy of the page: once everything has loaded, write what a reader would
+#: notice into the DOM (which ``--dump-dom`` prints): images that did not load, and tables
+#: wider than the page or than their own column of text.
+_PROBE = """<script>
+window.addEventListener("load", () => {
+  document.querySelectorAll("details").forEach(d => { d.open = true; });  // folded tables
+  const page = document.documentElement.clientWidth;
+  const images = [...document.images].map(i => ({src: i.getAttribute("src"),
+      ok: i.complete && i.naturalWidth > 0}));
+  const tables = [...document.querySelectorAll("table")].map(t => ({
+      caption: (t.caption ? t.caption.textContent : "").slice(0, 60),
+      right: t.getBoundingClientRect().right, page: page,
+      width: t.scrollWidth, room: t.parentElement.clientWidth}));
+  const pre = document.createElement("pre");
+  pre.id = "probe";
+  pre.textContent = JSON.stringify({images, tables});
+  document.body.appendChild(pre);
+});
+</script>"""
+
+
+def _chromium() -> str | None:
+    import shutil
+
+    return shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.mark.skipif(_chromium() is None,
+                    reason="no chromium on this machine (.ci/run installs Debian's where it "
+                           "runs as root)")
+@pytest.mark.parametrize("width", [1280, 820])
+def test_report_in_a_real_browser_loads_every_image_and_no_table_overflows(report, width):
+    import json
+    import re
+    import subprocess
+
+    page = report.index.read_text()
+    probe = report.index.with_name("_probe.html")   # same folder: same relative links
+    probe.write_text(page.replace("</body>", _PROBE + "</body>"))
+    try:
+        # Offline by construction: the page must need nothing from the network, and the
+        # flags keep chromium itself from reaching out.
+        out = subprocess.run(
+            [_chromium(), "--headless", "--no-sandbox", "--disable-gpu",
+             "--disable-background-networking", "--disable-component-update",
+             "--disable-sync", "--no-first-run", f"--window-size={width},900",
+             "--virtual-time-budget=20000", "--dump-dom", probe.as_uri()],
+            capture_output=True, text=True, timeout=180, check=True).stdout
+    finally:
+        probe.unlink()
+    found = re.search(r'<pre id="probe">(.*?)</pre>', out, re.S)
+    assert found, "the probe did not run: " + out[-500:]
+    import html as _html
+
+    seen = json.loads(_html.unescape(found.group(1)))
+    n_figures = sum(len(r.figures) for r in report.results)
+    assert len(seen["images"]) == n_figures          # one image per figure, all on the page
+    assert [i["src"] for i in seen["images"] if not i["ok"]] == []
+    assert seen["tables"], "no table on the page"
+    # A table fits when it ends inside the window and is no wider than the column it sits
+    # in (1 px: sub-pixel rounding of the layout).
+    wide = [t for t in seen["tables"]
+            if t["right"] > t["page"] + 1 or t["width"] > t["room"] + 1]
+    assert wide == [], wide
+
+
+def test_report_links_only_to_its_own_folder(report):
+    # Self-contained: every link and image is a relative path that exists inside the folder
+    # (so the folder opens offline, wherever it is copied); no script or remote resource.
+    page = report.index.read_text()
+    assert "http://" not in page and "https://" not in page
+    assert "<script" not in page
+    parser = _PageParser()
+    parser.feed(page)
+    root = report.index.parent.resolve()
+    for ref in parser.images + [h for h in parser.links if not h.startswith("#")]:
+        target = (root / ref).resolve()
+        assert target.is_relative_to(root) and target.exists(), ref

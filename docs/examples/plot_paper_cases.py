@@ -24,6 +24,7 @@ from auvctl.plotting.simulation import (
     error_comparison_plot,
     error_plot,
     path_plot,
+    plan_plot,
     thrust_plot,
 )
 from auvctl.scenario import load_scenario
@@ -66,6 +67,11 @@ thrust_plot(case2)
 
 # %%
 error_plot(case2)
+
+# %%
+# Seen from above, with an arrow for the heading at 24 times: the vehicle keeps pointing
+# north through T4's fault and turns after T1's.
+plan_plot(case2)
 
 # %%
 # Pseudo-inverse against QP, and position before heading
