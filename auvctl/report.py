@@ -35,10 +35,13 @@ table { border-collapse: collapse; margin: 1rem 0; font-size: 0.9rem; max-width:
 caption { caption-side: top; text-align: left; font-weight: 600; padding-bottom: 0.3rem; }
 caption .note { display: block; font-weight: normal; font-size: 0.85rem; color: #555; }
 td, th { border: 1px solid #ccc; padding: 0.25rem 0.5rem; text-align: right;
-         overflow-wrap: anywhere; vertical-align: top; }
+         vertical-align: top; }
+th { overflow-wrap: break-word; }
 td:first-child, th:first-child { text-align: left; }
-.table-wrap { max-width: 100%; }
-table.comparisons { width: 100%; } table.comparisons td { text-align: left; }
+.table-wrap { max-width: 100%; overflow-x: auto; }
+.table-wrap.wide table { font-size: 0.75rem; }
+table.comparisons { width: 100%; }
+table.comparisons td, table.comparisons th { text-align: left; }
 table.comparisons td.num { text-align: right; white-space: nowrap; }
 table.comparisons td.note { width: 45%; }
 details { margin: 1rem 0; } summary { cursor: pointer; font-weight: 600; }
@@ -46,6 +49,9 @@ th { background: #f4f4f4; } .failed { color: #a00; } nav li { margin: 0.2rem 0; 
 .meta { color: #666; font-size: 0.9rem; }
 """
 
+
+#: Tables with more columns than this are set in a smaller font.
+_WIDE_TABLE_COLUMNS = 10
 
 #: Tables longer than this are folded (HTML ``<details>``) so the page stays readable.
 _LONG_TABLE_ROWS = 20
@@ -169,7 +175,10 @@ def write_index(outcome: ReportOutcome, quick: bool) -> Path:
                          f"<th>note</th></tr></thead><tbody>{rows}</tbody></table></div>")
         parts.extend(_figure_html(r.key, f) for f in r.figures)
         for t in r.tables:
-            block = f"<div class='table-wrap'>{t.table.to_html()}</div>"
+            # Text wraps at spaces, numbers never break; a table of many columns is set
+            # smaller so it fits a page, and only scrolls on its own on a narrow screen.
+            wide = " wide" if len(t.table.columns) > _WIDE_TABLE_COLUMNS else ""
+            block = f"<div class='table-wrap{wide}'>{t.table.to_html()}</div>"
             if len(t.table.rows) > _LONG_TABLE_ROWS:  # keep the page readable: fold long tables
                 block = (f"<details><summary>{html.escape(t.table.caption or t.stem)} "
                          f"({len(t.table.rows)} rows)</summary>{block}</details>")

@@ -119,15 +119,17 @@ _PROBE = """<script>
 window.addEventListener("load", () => {
   document.querySelectorAll("details").forEach(d => { d.open = true; });  // folded tables
   const page = document.documentElement.clientWidth;
+  const pageScroll = document.documentElement.scrollWidth;
   const images = [...document.images].map(i => ({src: i.getAttribute("src"),
       ok: i.complete && i.naturalWidth > 0}));
   const tables = [...document.querySelectorAll("table")].map(t => ({
       caption: (t.caption ? t.caption.textContent : "").slice(0, 60),
       right: t.getBoundingClientRect().right, page: page,
-      width: t.scrollWidth, room: t.parentElement.clientWidth}));
+      width: t.scrollWidth, room: t.parentElement.clientWidth,
+      boxRight: t.parentElement.getBoundingClientRect().right}));
   const pre = document.createElement("pre");
   pre.id = "probe";
-  pre.textContent = JSON.stringify({images, tables});
+  pre.textContent = JSON.stringify({images, tables, page, pageScroll});
   document.body.appendChild(pre);
 });
 </script>"""
@@ -171,11 +173,17 @@ def test_report_in_a_real_browser_loads_every_image_and_no_table_overflows(repor
     assert len(seen["images"]) == n_figures          # one image per figure, all on the page
     assert [i["src"] for i in seen["images"] if not i["ok"]] == []
     assert seen["tables"], "no table on the page"
-    # A table fits when it ends inside the window and is no wider than the column it sits
-    # in (1 px: sub-pixel rounding of the layout).
-    wide = [t for t in seen["tables"]
-            if t["right"] > t["page"] + 1 or t["width"] > t["room"] + 1]
-    assert wide == [], wide
+    # The page never scrolls sideways, and every table's box ends inside it (1 px: sub-pixel
+    # rounding of the layout).
+    assert seen["pageScroll"] <= seen["page"] + 1
+    assert [t for t in seen["tables"] if t["boxRight"] > t["page"] + 1] == []
+    if width >= 1280:
+        # In a laptop-sized window every table fits its column: text wraps, wide tables
+        # are set smaller, none needs its own scroll bar. (Narrower, a table of 18 numeric
+        # columns may scroll inside its box; numbers are never broken across lines.)
+        wide = [t for t in seen["tables"]
+                if t["right"] > t["page"] + 1 or t["width"] > t["room"] + 1]
+        assert wide == [], wide
 
 
 def test_report_links_only_to_its_own_folder(report):
