@@ -242,3 +242,21 @@ def test_projected_hull_and_metrics_bluerov():
     assert np.max(pts[:, 0]) == pytest.approx(4 * s.ub[0] / np.sqrt(2), rel=1e-9)
     m = attainable_metrics(v, ThrusterHealth.from_failed(v, ["T1"]), n_samples=200)
     assert m.rank == 6 and 0 < m.relative_volume < 1
+
+
+def test_fault_volume_plot_marks_every_zero_volume(paper):
+    # A flat set has no bar; the figure writes a "0" for it so it is not read as missing.
+    # Which cases are zero comes from the table itself (rank-deficient B, a lost DOF); with
+    # up to two failed thrusters (the first 22 rows) both columns have some.
+    import matplotlib.pyplot as plt
+
+    from auvctl.plotting.allocation import fault_volume_plot
+
+    table = fault_case_table(paper, n_samples=50, seed=0)
+    ax = fault_volume_plot(table, top=22)
+    zeros = sum(int(r[table.columns.index(c)] <= 0.0) for r in table.rows[:22]
+                for c in ("relative volume [-]", "rel. volume XYN [-]"))
+    marks = [t for t in ax.texts if t.get_gid() == "zero-volume"]
+    assert zeros > 0 and len(marks) == zeros
+    assert all(t.get_text() == "0" for t in marks)
+    plt.close("all")
