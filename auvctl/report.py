@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import html
+import re
 import time
 import traceback
 from collections.abc import Callable
@@ -118,6 +119,12 @@ def build_report(out: Path, quick: bool = False, studies: list[str] | None = Non
     return outcome
 
 
+def _breakable_headers(table_html: str) -> str:
+    """Let column names such as ``omega_n_coupled_rad_s`` wrap after each underscore."""
+    return re.sub(r"<th>([^<]*)</th>",
+                  lambda m: "<th>" + m.group(1).replace("_", "_<wbr>") + "</th>", table_html)
+
+
 def _figure_html(key: str, fig) -> str:
     paper = (f'<span class="paper">Paper: {html.escape(fig.paper)}</span>' if fig.paper
              else "")
@@ -178,7 +185,7 @@ def write_index(outcome: ReportOutcome, quick: bool) -> Path:
             # Text wraps at spaces, numbers never break; a table of many columns is set
             # smaller so it fits a page, and only scrolls on its own on a narrow screen.
             wide = " wide" if len(t.table.columns) > _WIDE_TABLE_COLUMNS else ""
-            block = f"<div class='table-wrap{wide}'>{t.table.to_html()}</div>"
+            block = f"<div class='table-wrap{wide}'>{_breakable_headers(t.table.to_html())}</div>"
             if len(t.table.rows) > _LONG_TABLE_ROWS:  # keep the page readable: fold long tables
                 block = (f"<details><summary>{html.escape(t.table.caption or t.stem)} "
                          f"({len(t.table.rows)} rows)</summary>{block}</details>")
