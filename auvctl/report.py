@@ -1,8 +1,10 @@
-"""The report: run every study and write a self-contained HTML page of their results.
+"""The report: run every study and write a self-contained folder of their results.
 
 ``auvctl report --out DIR`` calls :func:`build_report`. Each study writes into its own
 subfolder ``DIR/<key>/``; ``DIR/index.html`` shows every figure with its caption and, where
-the paper shows the same thing, the paper's statement beside ours, then every table. A study
+the paper shows the same thing, the paper's statement beside ours, then every table. The folder is
+self-contained: the page links only to files inside it (relative links, no script, no
+font or style from the network), so ``DIR`` can be copied or zipped and opened offline. A study
 that fails does not stop the others: its section says what went wrong, and
 :func:`build_report` returns the failures so the CLI can exit non-zero.
 """
@@ -11,6 +13,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import html
+import re
 import time
 import traceback
 from collections.abc import Callable
@@ -29,17 +32,27 @@ h1 { font-size: 1.7rem; } h2 { margin-top: 2.5rem; border-bottom: 1px solid #ddd
 figure { margin: 1.5rem 0; } figure img { max-width: 100%; border: 1px solid #eee; }
 figcaption { font-size: 0.95rem; color: #333; }
 figcaption .paper { display: block; color: #555; font-style: italic; }
-table { border-collapse: collapse; margin: 1rem 0; font-size: 0.9rem; }
+table { border-collapse: collapse; margin: 1rem 0; font-size: 0.9rem; max-width: 100%; }
 caption { caption-side: top; text-align: left; font-weight: 600; padding-bottom: 0.3rem; }
 caption .note { display: block; font-weight: normal; font-size: 0.85rem; color: #555; }
-td, th { border: 1px solid #ccc; padding: 0.25rem 0.5rem; text-align: right; }
+td, th { border: 1px solid #ccc; padding: 0.25rem 0.5rem; text-align: right;
+         vertical-align: top; }
+th { overflow-wrap: break-word; }
 td:first-child, th:first-child { text-align: left; }
-.table-wrap { overflow-x: auto; max-width: 100%; } .table-wrap td { white-space: nowrap; }
+.table-wrap { max-width: 100%; overflow-x: auto; }
+.table-wrap.wide table { font-size: 0.75rem; }
+table.comparisons { width: 100%; }
+table.comparisons td, table.comparisons th { text-align: left; }
+table.comparisons td.num { text-align: right; white-space: nowrap; }
+table.comparisons td.note { width: 45%; }
 details { margin: 1rem 0; } summary { cursor: pointer; font-weight: 600; }
 th { background: #f4f4f4; } .failed { color: #a00; } nav li { margin: 0.2rem 0; }
 .meta { color: #666; font-size: 0.9rem; }
 """
 
+
+#: Tables with more columns than this are set in a smaller font.
+_WIDE_TABLE_COLUMNS = 10
 
 #: Tables longer than this are folded (HTML ``<details>``) so the page stays readable.
 _LONG_TABLE_ROWS = 20
@@ -106,6 +119,12 @@ def build_report(out: Path, quick: bool = False, studies: list[str] | None = Non
     return outcome
 
 
+def _breakable_headers(table_html: str) -> str:
+    """Let column names such as ``omega_n_coupled_rad_s`` wrap after each underscore."""
+    return re.sub(r"<th>([^<]*)</th>",
+                  lambda m: "<th>" + m.group(1).replace("_", "_<wbr>") + "</th>", table_html)
+
+
 def _figure_html(key: str, fig) -> str:
     paper = (f'<span class="paper">Paper: {html.escape(fig.paper)}</span>' if fig.paper
              else "")
@@ -153,16 +172,20 @@ def write_index(outcome: ReportOutcome, quick: bool) -> Path:
         parts.append(f"<p>{html.escape(r.intro)}</p>")
         if r.comparisons:
             rows = "".join(
-                f"<tr><td style='text-align:left'>{html.escape(c.quantity)}</td>"
-                f"<td>{html.escape(c.ours)}</td><td>{html.escape(c.paper)}</td>"
-                f"<td style='text-align:left'>{html.escape(c.note)}</td></tr>"
+                f"<tr><td>{html.escape(c.quantity)}</td>"
+                f"<td class='num'>{html.escape(c.ours)}</td><td>{html.escape(c.paper)}</td>"
+                f"<td class='note'>{html.escape(c.note)}</td></tr>"
                 for c in r.comparisons)
-            parts.append("<div class='table-wrap'><table><caption>Ours beside the paper"
+            parts.append("<div class='table-wrap'><table class='comparisons'><caption>"
+                         "Ours beside the paper"
                          "</caption><thead><tr><th>quantity</th><th>ours</th><th>paper</th>"
                          f"<th>note</th></tr></thead><tbody>{rows}</tbody></table></div>")
         parts.extend(_figure_html(r.key, f) for f in r.figures)
         for t in r.tables:
-            block = f"<div class='table-wrap'>{t.table.to_html()}</div>"
+            # Text wraps at spaces, numbers never break; a table of many columns is set
+            # smaller so it fits a page, and only scrolls on its own on a narrow screen.
+            wide = " wide" if len(t.table.columns) > _WIDE_TABLE_COLUMNS else ""
+            block = f"<div class='table-wrap{wide}'>{_breakable_headers(t.table.to_html())}</div>"
             if len(t.table.rows) > _LONG_TABLE_ROWS:  # keep the page readable: fold long tables
                 block = (f"<details><summary>{html.escape(t.table.caption or t.stem)} "
                          f"({len(t.table.rows)} rows)</summary>{block}</details>")
