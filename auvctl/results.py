@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ._files import atomic_path, atomic_write, write_text
 from ._json import to_jsonable
 from .exceptions import InputError, ParameterError
 from .kinematics import (
@@ -383,7 +384,8 @@ class SimulationResult:
         stem = Path(stem)
         npz = stem.with_name(stem.name + ".npz")
         js = stem.with_name(stem.name + ".json")
-        np.savez_compressed(npz, **{name: getattr(self, name) for name in SIGNALS})
+        with atomic_path(npz) as tmp:
+            np.savez_compressed(tmp, **{name: getattr(self, name) for name in SIGNALS})
         doc = {
             "format": RESULT_FORMAT,
             "version": RESULT_VERSION,
@@ -392,7 +394,7 @@ class SimulationResult:
             "metrics": self.metrics(),
             "signals": self.signal_info(),
         }
-        js.write_text(json.dumps(to_jsonable(doc), indent=2) + "\n")
+        write_text(js, json.dumps(to_jsonable(doc), indent=2) + "\n")
         return [npz, js]
 
     @classmethod
@@ -480,7 +482,7 @@ class SimulationResult:
         """Write every scalar series as CSV, one row per control instant; return the path."""
         path = Path(path)
         cols = self.columns()
-        with path.open("w", newline="") as fh:
+        with atomic_write(path, newline="") as fh:
             w = csv.writer(fh)
             w.writerow(cols.keys())
             data = list(cols.values())

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from ._files import atomic_write, write_text
 from ._json import to_jsonable
 from .exceptions import InputError
 
@@ -287,7 +288,7 @@ class Table:
         pathlib.Path
         """
         path = Path(path)
-        with path.open("w", newline="") as fh:
+        with atomic_write(path, newline="") as fh:
             writer = csv.writer(fh)
             writer.writerow(self.columns)
             writer.writerows([_csv_cell(v) for v in row] for row in self.rows)
@@ -310,7 +311,7 @@ class Table:
         """
         stem = Path(stem)
         md = stem.parent / f"{stem.name}.md"
-        md.write_text(self.to_markdown(digits))
+        write_text(md, self.to_markdown(digits))
         return [self.to_csv(stem.parent / f"{stem.name}.csv"), md]
 
     def write(self, folder: str | Path, digits: int = 4) -> list[Path]:

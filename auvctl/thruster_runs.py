@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
+from ._files import atomic_write
 from .exceptions import InputError
 from .faults import ThrusterCondition, condition_for
 from .thruster import (
@@ -128,8 +129,9 @@ class ThrusterTestResult:
     def to_csv(self, path: str) -> None:
         """Write the time series as CSV with a header row of names and units."""
         cols = self.columns()
-        np.savetxt(path, np.column_stack(list(cols.values())), delimiter=",",
-                   header=",".join(cols), comments="", fmt="%.9g")
+        with atomic_write(path) as fh:
+            np.savetxt(fh, np.column_stack(list(cols.values())), delimiter=",",
+                       header=",".join(cols), comments="", fmt="%.9g")
 
 
 def run_thruster_test(

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from .._files import atomic_path
 from ..exceptions import ParameterError
 from ..tables import Table
 
@@ -285,7 +286,8 @@ def write_table(rows: Sequence[Mapping[str, Any]], stem: str | Path) -> list[Pat
         import pyarrow.parquet as pq
     except ImportError:
         return paths
-    pq.write_table(pa.Table.from_pylist(plain), stem.with_suffix(".parquet"))
+    with atomic_path(stem.with_suffix(".parquet")) as tmp:
+        pq.write_table(pa.Table.from_pylist(plain), tmp)
     paths.append(stem.with_suffix(".parquet"))
     return paths
 

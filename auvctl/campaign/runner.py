@@ -15,6 +15,7 @@ installed; it is not a dependency) with a summary per fault set and allocator
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import time
@@ -23,6 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .._files import FolderLock, write_text
 from ..exceptions import OutputExistsError, ParameterError, SimulationError
 from .rows import JSONL, TABLE, read_rows, write_table
 from .run import RunSpec, execute_run, failed_row, first_line
@@ -148,7 +150,8 @@ def run_campaign(
     Raises
     ------
     OutputExistsError
-        If ``out`` holds results and neither ``resume`` nor ``overwrite`` is given.
+        If ``out`` holds results and neither ``resume`` nor ``overwrite`` is given, or
+        another process runs a campaign in ``out`` (it holds the folder's lock).
     ParameterError
         If ``out`` holds the results of a different campaign (with ``resume``), or the
         scheduler cannot be reached. Raised before anything in ``out`` is changed.
@@ -159,6 +162,23 @@ def run_campaign(
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise OutputExistsError(f"{out} exists and is not a folder")
+    with contextlib.ExitStack() as held:
+        # The folder's lock is held from before its results are read until the table is
+        # written: a second campaign on the same folder is refused, not run into one log.
+        locked = out.is_dir()
+        if locked:
+            held.enter_context(FolderLock(out, "a campaign"))
+        return _run_locked(campaign, out, held, locked, wall0, workers=workers,
+                           scheduler=scheduler, resume=resume, overwrite=overwrite,
+                           retry_failed=retry_failed, progress=progress,
+                           connect_timeout=connect_timeout, on_row=on_row)
+
+
+def _run_locked(campaign: Campaign, out: Path, held: contextlib.ExitStack, locked: bool,
+                wall0: float, *, workers: int | None, scheduler: str | Any | None,
+                resume: bool, overwrite: bool, retry_failed: bool, progress: bool,
+                connect_timeout: float, on_row: Callable[[dict], None] | None
+                ) -> CampaignResult:
     jsonl = out / JSONL
     manifest = out / MANIFEST
     has_results = jsonl.exists() or manifest.exists()
@@ -198,17 +218,24 @@ def run_campaign(
 
     # Only now, with the input valid and the cluster reachable, touch the folder.
     out.mkdir(parents=True, exist_ok=True)
+    if not locked:
+        held.enter_context(FolderLock(out, "a campaign"))
+        if not has_results and (jsonl.exists() or manifest.exists()):
+            raise OutputExistsError(f"{out}: another campaign wrote results there meanwhile; "
+                                    "use another output folder")
     if overwrite or not resume:
         for name in (JSONL, MANIFEST, f"{TABLE}.csv", f"{TABLE}.parquet", "summary.csv",
                      "summary.md"):
             (out / name).unlink(missing_ok=True)
-    if done or retry_failed:
-        # Rewrite the log with the rows kept (drops failed rows being retried, a torn line).
-        jsonl.write_text("".join(json.dumps(r) + "\n" for r in done.values()))
-    manifest.write_text(json.dumps({"name": campaign.name, "file": campaign.file,
-                                    "runs": len(campaign), "mode": campaign.mode,
-                                    "seed": campaign.seed,
-                                    "fingerprint": campaign.fingerprint()}, indent=2) + "\n")
+    elif jsonl.exists():
+        # Rewrite the log with the rows kept: drops failed rows being retried and a torn
+        # last line (which the next append would otherwise extend into a damaged line).
+        # Atomic: a kill during the rewrite leaves the old log whole.
+        write_text(jsonl, "".join(json.dumps(r) + "\n" for r in done.values()))
+    write_text(manifest, json.dumps({"name": campaign.name, "file": campaign.file,
+                                     "runs": len(campaign), "mode": campaign.mode,
+                                     "seed": campaign.seed,
+                                     "fingerprint": campaign.fingerprint()}, indent=2) + "\n")
 
     result = CampaignResult(campaign=campaign, rows=[], resumed=len(done))
     bar = None

@@ -50,9 +50,10 @@ def run(args: argparse.Namespace) -> int:
                **m.to_dict(), "files": [str(p) for p in paths] + [str(out / "metrics.json")]}
     import json
 
+    from .._files import write_text
     from ._common import to_jsonable
 
-    (out / "metrics.json").write_text(json.dumps(to_jsonable(summary), indent=2) + "\n")
+    write_text(out / "metrics.json", json.dumps(to_jsonable(summary), indent=2) + "\n")
     if args.json:
         print_json(summary)
         return 0

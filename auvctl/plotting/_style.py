@@ -8,6 +8,8 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 
+from .._files import atomic_path
+
 __all__ = ["style", "STYLE", "THRUSTER_COLORS", "save_figure", "plain_log_ticks"]
 
 #: rc settings used by every auvctl figure.
@@ -53,7 +55,8 @@ def save_figure(fig: plt.Figure | plt.Axes, path_stem: str | Path,
     paths = []
     for fmt in formats:
         path = Path(f"{path_stem}.{fmt}")
-        fig.savefig(path)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format=fmt)
         paths.append(path)
     plt.close(fig)
     return paths
