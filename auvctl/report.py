@@ -5,18 +5,25 @@ subfolder ``DIR/<key>/``; ``DIR/index.html`` shows every figure with its caption
 the paper shows the same thing, the paper's statement beside ours, then every table. A study
 that fails does not stop the others: its section says what went wrong, and
 :func:`build_report` returns the failures so the CLI can exit non-zero.
+
+The report is written into a staging folder inside ``DIR`` and swapped into place at the end
+(:func:`auvctl._files.swap_into`): an interrupted run, or one killed, leaves the previous
+report in ``DIR`` whole.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
 import html
+import shutil
+import tempfile
 import time
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ._files import swap_into, write_text
 from ._version import __version__
 from .studies import STUDIES, StudyResult, load_study
 
@@ -85,24 +92,41 @@ def build_report(out: Path, quick: bool = False, studies: list[str] | None = Non
     Returns
     -------
     ReportOutcome
+
+    Notes
+    -----
+    Everything is written into a staging folder ``out/.staging.*`` first; only when every
+    study has run are the study folders and ``index.html`` swapped into ``out``. If the
+    call is interrupted (``KeyboardInterrupt``, SIGTERM through the CLI) or killed, ``out``
+    keeps the previous report whole; staging left over by a kill is removed by the next
+    call.
     """
     start = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    keys = list(STUDIES if studies is None else studies)
-    outcome = ReportOutcome(index=out / "index.html")
-    for key in keys:
-        folder = out / key
-        folder.mkdir(exist_ok=True)
-        try:
-            outcome.results.append(load_study(key).run(folder, quick=quick))
-        except Exception as exc:  # a failing study must not lose the others' results
-            outcome.failures[key] = f"{type(exc).__name__}: {exc}"
-            (folder / "error.txt").write_text(traceback.format_exc())
-        if progress is not None:
-            progress(key)
-    outcome.wall_time_s = time.perf_counter() - start
-    write_index(outcome, quick)
+    for leftover in [*out.glob(".staging.*"), *out.glob(".old.*")]:  # from a killed run
+        shutil.rmtree(leftover, ignore_errors=True)
+    keys = list(dict.fromkeys(STUDIES if studies is None else studies))
+    staging = Path(tempfile.mkdtemp(prefix=".staging.", dir=out))
+    outcome = ReportOutcome(index=staging / "index.html")
+    try:
+        for key in keys:
+            folder = staging / key
+            folder.mkdir()
+            try:
+                outcome.results.append(load_study(key).run(folder, quick=quick))
+            except Exception as exc:  # a failing study must not lose the others' results
+                outcome.failures[key] = f"{type(exc).__name__}: {exc}"
+                write_text(folder / "error.txt", traceback.format_exc())
+            if progress is not None:
+                progress(key)
+        outcome.wall_time_s = time.perf_counter() - start
+        write_index(outcome, quick)
+        swap_into(staging, out, [*keys, "index.html"])
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    outcome.index = out / "index.html"
     return outcome
 
 
@@ -175,5 +199,5 @@ def write_index(outcome: ReportOutcome, quick: bool) -> Path:
                      f"<p class='failed'>{html.escape(message)}</p>"
                      f"<p>Traceback: <a href='{key}/error.txt'>{key}/error.txt</a></p></section>")
     parts.append("</body></html>")
-    outcome.index.write_text("\n".join(parts))
+    write_text(outcome.index, "\n".join(parts))
     return outcome.index

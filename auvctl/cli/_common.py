@@ -11,7 +11,8 @@ from typing import Any
 from .._json import to_jsonable
 from ..exceptions import OutputExistsError
 
-__all__ = ["add_out_argument", "prepare_out_dir", "print_json", "to_jsonable"]
+__all__ = ["add_out_argument", "prepare_out_dir", "check_out_file", "print_json",
+           "to_jsonable"]
 
 
 def add_out_argument(parser: argparse.ArgumentParser, default: str) -> None:
@@ -55,6 +56,33 @@ def prepare_out_dir(out: str | Path, files: list[str], overwrite: bool) -> Path:
     path.mkdir(parents=True, exist_ok=True)
     return path
 
+
+def check_out_file(file: str | Path, overwrite: bool) -> Path:
+    """Check that the output file ``file`` may be written (before any work is done).
+
+    Parameters
+    ----------
+    file : str or pathlib.Path
+        The file a command will write (atomically, through ``auvctl._files``).
+    overwrite : bool
+        Whether replacing an existing file was asked for.
+
+    Raises
+    ------
+    OutputExistsError
+        If ``file`` exists and ``overwrite`` is false, or it is a folder, or its folder
+        does not exist.
+    """
+    path = Path(file)
+    if path.is_dir():
+        raise OutputExistsError(f"{path} is a folder; expected a file name")
+    if path.exists() and not overwrite:
+        raise OutputExistsError(f"{path} already exists; pass --overwrite to replace it, "
+                                "or choose another file")
+    if not path.parent.is_dir():
+        raise OutputExistsError(f"{path.parent} is not a folder; create it first, or choose "
+                                "another file")
+    return path
 
 
 def print_json(obj: Any) -> None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import print_json
+from ._common import check_out_file, print_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -25,6 +25,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "(default 1000; 0 skips it)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--csv", metavar="FILE", default=None, help="also write the table as CSV")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the --csv file if it exists (otherwise the command refuses)")
     p.add_argument("--json", action="store_true", help="print the table as JSON")
     p.set_defaults(func=run)
 
@@ -36,6 +38,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.samples < 0:
         raise InputError(f"--samples: expected a count >= 0, got {args.samples}")
+    if args.csv:
+        check_out_file(args.csv, args.overwrite)
     vehicle = load_vehicle(args.vehicle)
     table = fault_case_table(vehicle, n_samples=args.samples, seed=args.seed)
     if args.csv:
