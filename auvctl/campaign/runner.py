@@ -310,9 +310,28 @@ def _run_processes(todo: list[RunSpec], workers: int, record: Callable[[dict], N
                     "run again with resume=True to continue") from exc
             record(row)
     except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
+        # Interrupted (Ctrl-C, SIGTERM) or a worker died: stop the workers now rather than
+        # let them finish their runs after this call has returned.
+        _stop_pool(pool)
         raise
     pool.shutdown(wait=True)
+
+
+def _stop_pool(pool: Any, grace: float = 5.0) -> None:
+    """Cancel what has not started and end the pool's worker processes (bounded wait)."""
+    # The pool's processes, read before shutdown forgets them (Python 3.14 has
+    # ProcessPoolExecutor.terminate_workers() for this).
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    deadline = time.monotonic() + grace
+    for p in procs:
+        p.join(max(0.0, deadline - time.monotonic()))
+        if p.is_alive():
+            p.kill()
+            p.join(1.0)
 
 
 def _run_dask(client: Any, todo: list[RunSpec], record: Callable[[dict], None]) -> None:

@@ -5,6 +5,8 @@ and sets ``func`` to the handler. Heavy libraries (cvxpy, python-control, matplo
 imported inside the handlers so that ``auvctl --help`` stays fast. Every
 :class:`~auvctl.exceptions.AuvctlError` (and any ``OSError``) becomes one line on standard
 error and exit status 2; nothing prints a traceback unless ``AUVCTL_DEBUG=1`` is set.
+SIGTERM and SIGHUP are handled like Ctrl-C: the command saves what it has, says so in one
+line, and exits with 128 + the signal's number (130 for Ctrl-C, 143 for SIGTERM).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import sys
 from collections.abc import Sequence
 
 from ..exceptions import AuvctlError
+from ._common import exit_status, interrupt_name, signals_as_interrupts
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
@@ -58,7 +61,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        with signals_as_interrupts():
+            return int(args.func(args) or 0)
     except BrokenPipeError:
         # The reader of our output went away (``auvctl ... | head``): not an error of ours.
         # Point stdout at devnull so the interpreter's final flush does not complain.
@@ -70,9 +74,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         message = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         print(f"auvctl {args.command}: error: {message}", file=sys.stderr)
         return EXIT_ERROR
-    except KeyboardInterrupt:
-        print(f"auvctl {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        print(f"auvctl {args.command}: {interrupt_name(exc)}", file=sys.stderr)
+        return exit_status(exc)
 
 
 if __name__ == "__main__":  # pragma: no cover

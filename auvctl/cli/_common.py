@@ -1,10 +1,14 @@
-"""Pieces shared by the CLI commands: output folders, JSON printing, numbers to JSON."""
+"""Pieces shared by the CLI commands: output folders, JSON printing, signals."""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import signal
 import sys
+import threading
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -12,7 +16,68 @@ from .._json import to_jsonable
 from ..exceptions import OutputExistsError
 
 __all__ = ["add_out_argument", "prepare_out_dir", "check_out_file", "print_json",
-           "to_jsonable"]
+           "to_jsonable", "Terminated", "exit_status", "interrupt_name",
+           "signals_as_interrupts"]
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP received: raised in the main thread, handled like Ctrl-C.
+
+    A subclass of :class:`KeyboardInterrupt`, so every ``except KeyboardInterrupt`` that
+    saves results so far (the campaign's log and table, the report's staging) serves both.
+
+    Parameters
+    ----------
+    signum : int
+        The signal's number.
+    """
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def exit_status(exc: KeyboardInterrupt) -> int:
+    """The conventional exit status of an interrupted command: 128 + the signal's number.
+
+    130 for Ctrl-C (SIGINT = 2), 143 for SIGTERM (15), 129 for SIGHUP (1).
+    """
+    return 128 + getattr(exc, "signum", signal.SIGINT)
+
+
+def interrupt_name(exc: KeyboardInterrupt) -> str:
+    """``"interrupted"`` for Ctrl-C, ``"terminated (SIGTERM)"`` for a signal."""
+    if isinstance(exc, Terminated):
+        return f"terminated ({signal.Signals(exc.signum).name})"
+    return "interrupted"
+
+
+@contextlib.contextmanager
+def signals_as_interrupts() -> Iterator[None]:
+    """Within the block, SIGTERM and SIGHUP raise :class:`Terminated` in the main thread.
+
+    The first such signal raises; later ones are ignored while the command saves its
+    results and stops (SIGKILL still stops it at once). The previous handlers are restored
+    on exit. Nothing is changed outside the main thread or where the signals do not exist.
+    """
+    names = [n for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n)]
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {}
+
+    def handler(signum: int, frame: object) -> None:
+        for n in names:
+            signal.signal(getattr(signal, n), signal.SIG_IGN)
+        raise Terminated(signum)
+
+    for n in names:
+        previous[n] = signal.signal(getattr(signal, n), handler)
+    try:
+        yield
+    finally:
+        for n, h in previous.items():
+            signal.signal(getattr(signal, n), h)
 
 
 def add_out_argument(parser: argparse.ArgumentParser, default: str) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ._common import print_json
+from ._common import exit_status, interrupt_name, print_json
 
 _OUT_DEFAULT = "out/campaign/<campaign name>"
 
@@ -82,15 +82,15 @@ def run(args: argparse.Namespace) -> int:
                               connect_timeout=args.timeout)
     except AuvctlError as exc:
         raise _in_flags(exc) from exc
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         from pathlib import Path
 
         from ..campaign import JSONL, read_rows
 
         done = len(read_rows(Path(out) / JSONL))
-        print(f"auvctl campaign: interrupted; {done} of {len(campaign)} runs are saved in "
-              f"{out}; continue with --resume", file=sys.stderr)
-        return 130
+        print(f"auvctl campaign: {interrupt_name(exc)}; {done} of {len(campaign)} runs are "
+              f"saved in {out}; continue with --resume", file=sys.stderr)
+        return exit_status(exc)
     files = [str(f) for f in result.files]
     figures = []
     if not args.no_figures and result.rows:
