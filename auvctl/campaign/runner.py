@@ -91,15 +91,107 @@ def _connect(scheduler: str, timeout: float):
     except (ValueError, TypeError) as exc:
         raise ParameterError(f"scheduler {scheduler!r}: not a scheduler address "
                              f"({first_line(exc)}); expected e.g. tcp://host:8786") from exc
+    deadline = time.monotonic() + timeout
     try:
         if scheme in ("tcp", "tls"):
             # Fail fast and quietly on a closed port before a Client exists.
             socket.create_connection((host, port), timeout=timeout).close()
-        return Client(scheduler, timeout=timeout, set_as_default=False)
+        if scheme == "tcp":
+            # Something listens: check that it speaks Dask before a Client waits on it
+            # (a Client given a silent port waits past its timeout; one given a web server
+            # reads garbage as a frame length and fails with a MemoryError).
+            _probe_scheduler(scheduler, max(deadline - time.monotonic(), 0.1))
+        return Client(scheduler, timeout=max(deadline - time.monotonic(), 0.1),
+                      set_as_default=False)
     except (OSError, TimeoutError) as exc:
         raise ParameterError(f"scheduler {scheduler!r}: no Dask scheduler answered within "
                              f"{timeout:g} s ({type(exc).__name__}: {first_line(exc)}); "
                              f"{hint}") from exc
+
+
+def _close_client(client: Any, timeout: float) -> None:
+    """Close a client within ``timeout`` (a client whose scheduler is gone would retry)."""
+    try:
+        client.close(timeout=timeout)
+    except Exception:  # noqa: BLE001 -- closing a dead connection: nothing left to save
+        pass
+
+
+@contextlib.contextmanager
+def _quiet_distributed(quiet: bool):
+    """Silence distributed's logger (below CRITICAL) for the block, if ``quiet``.
+
+    Used while a client that :func:`run_campaign` made itself runs: when its scheduler is
+    lost, distributed logs every reconnection attempt with a traceback, while the campaign
+    reports the loss as one :class:`SimulationError`.
+    """
+    import logging
+
+    if not quiet:
+        yield
+        return
+    # distributed sets levels on its own child loggers (distributed.client, ...): set each.
+    names = ["distributed"] + [n for n in logging.root.manager.loggerDict
+                               if n.startswith("distributed.")]
+    levels = {n: logging.getLogger(n).level for n in names}
+    for n in names:
+        logging.getLogger(n).setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for n, level in levels.items():
+            logging.getLogger(n).setLevel(level)
+
+
+def _probe_scheduler(address: str, timeout: float) -> None:
+    """Ask ``address`` who it is; raise unless a Dask scheduler answers within ``timeout``.
+
+    Runs in a separate thread with its own event loop and an overall deadline on the
+    connection, the handshake and the reply, so it works from inside a running event loop
+    (Jupyter) too, and cannot hang.
+
+    Raises
+    ------
+    TimeoutError
+        If nothing answered in time.
+    ParameterError
+        If what answered is not a Dask scheduler.
+    """
+    import asyncio
+    import threading
+
+    from distributed.comm import connect
+
+    outcome: dict[str, Any] = {}
+
+    async def ask() -> Any:
+        comm = await connect(address, timeout=timeout)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    def target() -> None:
+        try:
+            outcome["reply"] = asyncio.run(asyncio.wait_for(ask(), timeout))
+        except BaseException as exc:  # noqa: BLE001 -- reported in the caller's thread
+            outcome["error"] = exc
+
+    thread = threading.Thread(target=target, name="auvctl-dask-probe", daemon=True)
+    thread.start()
+    thread.join(timeout + 1.0)  # the loop's own deadline ends it first; this is a backstop
+    error = outcome.get("error")
+    if thread.is_alive() or isinstance(error, TimeoutError | asyncio.TimeoutError):
+        raise TimeoutError(f"connected, but no Dask handshake within {timeout:.3g} s (is "
+                           "this port a Dask scheduler's?)")
+    reply = outcome.get("reply")
+    if error is not None or not (isinstance(reply, dict) and reply.get("type") == "Scheduler"):
+        what = (f"{type(error).__name__}: {first_line(error)}" if error is not None
+                else f"it replied {str(reply)[:60]!r}")
+        raise ParameterError(f"scheduler {address!r}: something listens there but it is not "
+                             f"a Dask scheduler ({what}); check the address (the scheduler's "
+                             "port, not its dashboard's)")
 
 
 def run_campaign(
@@ -260,9 +352,10 @@ def _run_locked(campaign: Campaign, out: Path, held: contextlib.ExitStack, locke
         if on_row is not None:
             on_row(row)
 
+    quiet = held.enter_context(_quiet_distributed(own_client))  # noqa: F841 -- a context
     try:
         if todo and client is not None:
-            _run_dask(client, todo, record)
+            _run_dask(client, todo, record, connect_timeout)
         elif (workers or os.cpu_count() or 1) <= 1 or len(todo) <= 1:
             for spec in todo:  # nothing left to run (a finished campaign resumed) or one run
                 record(execute_run(spec).to_dict())
@@ -273,7 +366,7 @@ def _run_locked(campaign: Campaign, out: Path, held: contextlib.ExitStack, locke
         if bar is not None:
             bar.close()
         if own_client and client is not None:
-            client.close()
+            _close_client(client, min(connect_timeout, 5.0))
         rows = sorted(done.values(), key=lambda r: r["index"])
         result.rows = rows
         result.failed = sum(r["status"] == "error" for r in rows)
@@ -334,21 +427,68 @@ def _stop_pool(pool: Any, grace: float = 5.0) -> None:
             p.join(1.0)
 
 
-def _run_dask(client: Any, todo: list[RunSpec], record: Callable[[dict], None]) -> None:
-    from distributed import as_completed
+#: How often the Dask loop looks at the cluster while no run finishes [s].
+_DASK_POLL_S = 0.5
+
+_LOST = ("the runs finished so far are saved in the log; when the cluster is back, run "
+         "again with resume=True to do the rest")
+
+
+def _run_dask(client: Any, todo: list[RunSpec], record: Callable[[dict], None],
+              timeout: float) -> None:
+    """Run ``todo`` on the client's cluster, recording each row as it finishes.
+
+    A run that raises on a worker (or kills its worker too often: ``KilledWorker``) is a
+    failed row, as with local processes. Losing the cluster is not a property of the runs
+    and records nothing: if the scheduler's connection is lost, or the cluster has had no
+    worker for ``timeout`` seconds, a :class:`SimulationError` says so and the runs not
+    finished stay to do (``resume=True``).
+    """
+    import asyncio
+    from concurrent.futures import CancelledError
+
+    from distributed import wait
 
     futures = {}
     for spec in todo:
         fut = client.submit(execute_run, spec, key=f"auvctl-run-{spec.run_id}", pure=False)
         futures[fut.key] = (fut, spec)
+    pending = {f for f, _ in futures.values()}
+    no_worker_since: float | None = None
     try:
-        for fut in as_completed([f for f, _ in futures.values()], loop=client.loop):
-            spec = futures[fut.key][1]
+        while pending:
             try:
-                row = fut.result()
-            except Exception as exc:  # noqa: BLE001 -- e.g. KilledWorker: record, go on
-                row = failed_row(spec, exc)
-            record(row.to_dict())
+                with client.as_current():
+                    done, pending = wait(pending, timeout=_DASK_POLL_S,
+                                         return_when="FIRST_COMPLETED")
+            except TimeoutError:
+                done = set()
+            except (CancelledError, asyncio.CancelledError) as exc:
+                # distributed cancels every future when the scheduler's connection is lost.
+                raise SimulationError(f"lost the connection to the Dask scheduler; {_LOST}"
+                                      ) from exc
+            for fut in sorted(done, key=lambda f: futures[f.key][1].index):
+                if fut.status == "cancelled" or client.status != "running":
+                    raise SimulationError(f"lost the connection to the Dask scheduler; {_LOST}")
+                spec = futures[fut.key][1]
+                try:
+                    row = fut.result()
+                except Exception as exc:  # noqa: BLE001 -- e.g. KilledWorker: record, go on
+                    row = failed_row(spec, exc)
+                record(row.to_dict())
+            if done or not pending:
+                no_worker_since = None
+                continue
+            if client.status != "running":
+                raise SimulationError(f"lost the connection to the Dask scheduler; {_LOST}")
+            if client.nthreads():
+                no_worker_since = None
+            elif no_worker_since is None:
+                no_worker_since = time.monotonic()
+            elif time.monotonic() - no_worker_since > timeout:
+                raise SimulationError(f"the Dask cluster has had no worker for {timeout:g} s "
+                                      f"({len(pending)} runs waiting); {_LOST}")
     except BaseException:
-        client.cancel([f for f, _ in futures.values()])
+        if client.status == "running":
+            client.cancel([f for f, _ in futures.values()])
         raise
