@@ -11,6 +11,11 @@ campaign resumes (``resume=True``) without redoing the runs already in ``runs.js
 the end the table is written as ``campaign.csv`` (and ``campaign.parquet`` when pyarrow is
 installed; it is not a dependency) with a summary per fault set and allocator
 (``summary.csv``/``.md``).
+
+Nothing is lost: the output folder is locked while a campaign runs in it (a second one is
+refused), every file but the append-only log is written atomically, the log's rewrite on
+resume too; an interruption stops the local workers, and a lost Dask scheduler or worker
+stops the campaign with the finished rows kept rather than recording the rest as failed.
 """
 
 from __future__ import annotations
@@ -231,7 +236,8 @@ def run_campaign(
     progress : bool, default False
         Show a tqdm progress bar on standard error.
     connect_timeout : float, default 10
-        How long to wait for the scheduler [s].
+        Deadline for reaching the scheduler: connection, handshake and reply [s]; also
+        how long a cluster may have no worker before the campaign stops.
     on_row : callable, optional
         Called with each new row (a dict, as saved) after it is saved.
 
@@ -247,8 +253,19 @@ def run_campaign(
     ParameterError
         If ``out`` holds the results of a different campaign (with ``resume``), or the
         scheduler cannot be reached. Raised before anything in ``out`` is changed.
+    SimulationError
+        If a local worker process dies, the connection to the Dask scheduler is lost, or
+        the Dask cluster has had no worker for ``connect_timeout`` seconds: the finished
+        rows are saved and the table is written first, and ``resume=True`` does the rest.
     KeyboardInterrupt
-        Passed on after the finished rows are saved and the table is written.
+        Passed on after the finished rows are saved and the table is written (the local
+        worker processes are stopped first).
+
+    Notes
+    -----
+    While a client made here from an address runs, distributed's own log messages below
+    CRITICAL are silenced: a lost scheduler makes it log every reconnection attempt with a
+    traceback, and the campaign reports the loss as one :class:`SimulationError` instead.
     """
     wall0 = time.perf_counter()
     out = Path(out)
@@ -367,7 +384,10 @@ def _run_locked(campaign: Campaign, out: Path, held: contextlib.ExitStack, locke
             bar.close()
         if own_client and client is not None:
             _close_client(client, min(connect_timeout, 5.0))
-        rows = sorted(done.values(), key=lambda r: r["index"])
+        # The table is what the log holds: an interruption can fall between a line's
+        # append and the bookkeeping after it, and the log is what a resume trusts.
+        saved = {r["run_id"]: r for r in read_rows(jsonl)}
+        rows = sorted(saved.values(), key=lambda r: r["index"])
         result.rows = rows
         result.failed = sum(r["status"] == "error" for r in rows)
         result.complete = len(rows) == len(campaign)
