@@ -116,6 +116,12 @@ def test_every_writer_in_auvctl_goes_through_the_atomic_helper():
                             and isinstance(item.optional_vars, ast.Name)):
                         atomic_targets.add(item.optional_vars.id)
         for node in ast.walk(tree):
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+                    and node.func.id == "savemat"
+                    and not any(isinstance(a, ast.Name) and a.id in atomic_targets
+                                for a in node.args)):
+                offenders.append(f"{path.relative_to(ROOT)}:{node.lineno}: savemat() outside "
+                                 "atomic_path")
             if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)):
                 continue
             attr = node.func.attr

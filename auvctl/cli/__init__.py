@@ -31,6 +31,7 @@ COMMANDS: list[str] = [
     "linearize",
     "scenarios",
     "allocate",
+    "methods",
     "faults",
     "attainable",
     "campaign",

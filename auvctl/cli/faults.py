@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import check_out_file, print_json
+from ._common import (
+    add_format_arguments,
+    check_out_file,
+    output_format,
+    print_json,
+    print_tables,
+    table_json,
+    terminal_width,
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -27,7 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--csv", metavar="FILE", default=None, help="also write the table as CSV")
     p.add_argument("--overwrite", action="store_true",
                    help="replace the --csv file if it exists (otherwise the command refuses)")
-    p.add_argument("--json", action="store_true", help="print the table as JSON")
+    add_format_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -36,6 +44,7 @@ def run(args: argparse.Namespace) -> int:
     from ..exceptions import InputError
     from ..params import load_vehicle
 
+    fmt = output_format(args)
     if args.samples < 0:
         raise InputError(f"--samples: expected a count >= 0, got {args.samples}")
     if args.csv:
@@ -44,9 +53,8 @@ def run(args: argparse.Namespace) -> int:
     table = fault_case_table(vehicle, n_samples=args.samples, seed=args.seed)
     if args.csv:
         table.to_csv(args.csv)
-    if args.json:
-        print_json({"vehicle": vehicle.name, "caption": table.caption,
-                    "rows": [dict(zip(table.columns, r, strict=True)) for r in table.rows]})
+    if fmt == "json":
+        print_json({"vehicle": vehicle.name, **table_json(table)})
         return 0
-    print(table.to_markdown(digits=4), end="")  # caption first, in bold
+    print_tables([table], fmt, terminal_width(args))
     return 0
