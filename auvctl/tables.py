@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from ._files import atomic_write, write_text
 from ._json import to_jsonable
 from .exceptions import InputError
 
@@ -494,7 +495,7 @@ class Table:
         pathlib.Path
         """
         path = Path(path)
-        with path.open("w", newline="") as fh:
+        with atomic_write(path, newline="") as fh:
             self.write_csv(fh)
         return path
 
@@ -527,7 +528,7 @@ class Table:
         """
         stem = Path(stem)
         md = stem.parent / f"{stem.name}.md"
-        md.write_text(self.to_markdown(digits))
+        write_text(md, self.to_markdown(digits))
         return [self.to_csv(stem.parent / f"{stem.name}.csv"), md]
 
     def write(self, folder: str | Path, digits: int = 4) -> list[Path]:

@@ -6,6 +6,7 @@ import argparse
 
 from ._common import (
     add_format_arguments,
+    check_out_file,
     output_format,
     print_json,
     print_tables,
@@ -32,6 +33,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "(default 1000; 0 skips it)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--csv", metavar="FILE", default=None, help="also write the table as CSV")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the --csv file if it exists (otherwise the command refuses)")
     add_format_arguments(p)
     p.set_defaults(func=run)
 
@@ -44,6 +47,8 @@ def run(args: argparse.Namespace) -> int:
     fmt = output_format(args)
     if args.samples < 0:
         raise InputError(f"--samples: expected a count >= 0, got {args.samples}")
+    if args.csv:
+        check_out_file(args.csv, args.overwrite)
     vehicle = load_vehicle(args.vehicle)
     table = fault_case_table(vehicle, n_samples=args.samples, seed=args.seed)
     if args.csv:

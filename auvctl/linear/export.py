@@ -23,6 +23,7 @@ import control as ct
 import numpy as np
 from numpy.typing import NDArray
 
+from .._files import atomic_path
 from ..exceptions import InputError, ParameterError
 
 __all__ = ["load_models", "model_arrays", "model_json", "save_models"]
@@ -95,8 +96,10 @@ def save_models(models: Mapping[str, ct.StateSpace], stem: str | Path) -> list[P
             flat_mat[f"{name}_{key}"] = np.array(arr[key], dtype=object)
     npz = stem.parent / f"{stem.name}.npz"
     mat = stem.parent / f"{stem.name}.mat"
-    np.savez(npz, **flat_np)
-    savemat(mat, flat_mat, long_field_names=True, do_compression=True)
+    with atomic_path(npz) as tmp:
+        np.savez(tmp, **flat_np)
+    with atomic_path(mat) as tmp:
+        savemat(tmp, flat_mat, long_field_names=True, do_compression=True)
     return [npz, mat]
 
 
