@@ -1,0 +1,230 @@
+"""The compiled closed loop, piece by piece, against the Python model functions.
+
+Each compiled function computes the same formula as a Python function of the library, in
+the same order of operations where that order is visible, so the two agree to round-off:
+1e-12 relative (with a 1e-12 absolute floor for values that are zero) is three orders of
+magnitude above the 1e-15 of one double operation and leaves room for the few hundred
+operations of an RK4 step, and any modelling difference (a wrong sign, a missing term, a
+wrong branch) shows as 1e-3 or more.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from auvctl import simulation_kernel as kern
+from auvctl.allocation import make_allocator
+from auvctl.controller import ControllerGains, control_law
+from auvctl.faults import ThrusterCondition
+from auvctl.health import ThrusterHealth
+from auvctl.simulation import _piece_zoh_exact, _Plant, _vehicle_rhs_scalar, rotor_speed_zoh
+from auvctl.vehicle import VehicleModel
+
+RTOL = ATOL = 1e-12  # see the module docstring
+
+
+def _vp(model: VehicleModel, current=(0.0, 0.0, 0.0)) -> np.ndarray:
+    v = model.vehicle
+    return kern.vehicle_vector(model.M, model.M_inv, v.linear_damping, v.quadratic_damping,
+                               v.weight, v.buoyancy, v.r_G, v.r_B, np.asarray(current, float))
+
+
+def _plant_row(pl: _Plant) -> np.ndarray:
+    return kern.plant_row(a=pl.a, b=pl.b, c=pl.c, jammed=pl.jammed, thrust_gain=pl.thrust_gain,
+                          Km2pi=pl.Km2pi, Ra=pl.Ra, thrust_scale=pl.condition.thrust_scale)
+
+
+def _conditions(m: int) -> dict[str, ThrusterCondition]:
+    nominal = ThrusterCondition.nominal(m)
+    return {
+        "nominal": nominal,
+        # a lost propeller (c = 0), a jam, a fouled propeller and a resistive fault at once
+        "mixed": ThrusterCondition(
+            thrust_scale=np.array([0.0, 1.0, 1.0, 0.5, 1.0, 1.0])[:m],
+            torque_scale=np.array([0.0, 1.0, 3.0, 1.0, 1.0, 1.0])[:m],
+            resistance_scale=np.array([1.0, 1.0, 1.0, 1.0, 4.0, 1.0])[:m],
+            jammed=np.array([False, True, False, False, False, False])[:m]),
+    }
+
+
+# ---------------------------------------------------------------------------------------
+# Rotor
+# ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("seed", range(4))
+def test_rotor_speed_equals_the_vectorised_closed_form(seed):
+    # The same random set as the closed form's own test (tests/test_simulation.py): c = 0,
+    # small c, and c large enough for the tangent form; many voltages reverse the rotor.
+    rng = np.random.default_rng(seed)
+    m = 8
+    a = rng.uniform(1, 10, m)
+    b = rng.uniform(1, 30, m)
+    c = np.array([0.0, 0.05, 0.1, 1.0, 5.0, 10.0, 20.0, 0.1]) * rng.uniform(0.5, 1.5, m)
+    n0 = rng.uniform(-12, 12, m)
+    n0[-1] = 0.0
+    V = rng.uniform(-200, 200, m)
+    V[0] = 0.0  # no voltage: the speed decays, no branch choice by the sign of V
+    t = np.linspace(0, 0.4, 17)
+    ref = rotor_speed_zoh(n0, V, t, a, b, c)
+    got = np.array([[kern.rotor_speed(n0[i], V[i], tk, a[i], b[i], c[i]) for tk in t]
+                    for i in range(m)])
+    assert_allclose(got, ref, rtol=RTOL, atol=ATOL)
+
+
+def test_rotor_speed_at_rest_without_voltage_stays_zero():
+    # n0 = 0, V = 0: no sign to follow; the exact solution is n = 0 for all t.
+    assert kern.rotor_speed(0.0, 0.0, 0.3, 5.0, 20.0, 0.1) == 0.0
+
+
+# ---------------------------------------------------------------------------------------
+# Vehicle right-hand side
+# ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("current", [(0.0, 0.0, 0.0), (0.3, -0.2, 0.05)])
+def test_vehicle_rhs_equals_the_scalar_python_rhs_and_the_model(paper_model, current):
+    f = _vehicle_rhs_scalar(paper_model, current)
+    vp = _vp(paper_model, current)
+    cur = None if not any(current) else current
+    rng = np.random.default_rng(3)
+    out = np.empty(12)
+    for _ in range(50):
+        x = np.concatenate([rng.normal(size=3) * 5, rng.uniform(-0.8, 0.8, 3),
+                            rng.normal(size=6) * 0.5])
+        tau = rng.normal(size=6) * 100
+        kern.vehicle_rhs(x, tau, vp, out)
+        assert_allclose(out, f(x.tolist(), tau.tolist()), rtol=RTOL, atol=ATOL)
+        assert_allclose(out, paper_model.rhs(0.0, x, tau, cur), rtol=RTOL, atol=ATOL)
+
+
+def test_vehicle_rhs_with_buoyancy_and_offsets(paper_vehicle):
+    # Restoring terms all non-zero: W != B and both centres off the origin.
+    odd = dataclasses.replace(paper_vehicle, buoyancy=paper_vehicle.weight * 1.02,
+                              r_G=np.array([0.05, -0.02, 0.15]), r_B=np.array([0.01, 0.03, -0.1]))
+    model = VehicleModel(odd)
+    vp = _vp(model, (0.1, 0.2, 0.0))
+    rng = np.random.default_rng(4)
+    out = np.empty(12)
+    for _ in range(20):
+        x = rng.normal(size=12) * 0.4
+        tau = rng.normal(size=6) * 50
+        kern.vehicle_rhs(x, tau, vp, out)
+        assert_allclose(out, model.rhs(0.0, x, tau, (0.1, 0.2, 0.0)), rtol=RTOL, atol=ATOL)
+
+
+# ---------------------------------------------------------------------------------------
+# Controller
+# ---------------------------------------------------------------------------------------
+def test_control_law_equals_the_python_law():
+    gains = ControllerGains()
+    g = np.array([gains.k_rho, gains.k_theta, gains.k_v, gains.k_w, gains.v_max, gains.w_max])
+    rng = np.random.default_rng(5)
+    tau = np.empty(6)
+    for scale in (0.05, 3.0):  # small errors (no limit active) and large ones (both limits)
+        for _ in range(50):
+            x = np.concatenate([rng.normal(size=3) * scale, rng.uniform(-0.5, 0.5, 2),
+                                rng.uniform(-4, 4, 1), rng.normal(size=6) * 0.3])
+            ref = np.concatenate([rng.normal(size=3) * scale, rng.uniform(-0.5, 0.5, 2),
+                                  rng.uniform(-4, 4, 1)])  # yaw errors beyond +-pi: wrapped
+            kern.control_law(x, ref, g, tau)
+            assert_allclose(tau, control_law(x[:6], x[6:], ref, gains), rtol=RTOL, atol=ATOL)
+
+
+@pytest.mark.parametrize("angle", [math.pi, -math.pi, 3 * math.pi, 0.0, -0.0, 1e-17, 7.0])
+def test_yaw_wrap_equals_numpys(angle):
+    from auvctl.controller import wrap_angle
+
+    assert kern._wrap(angle) == float(wrap_angle(angle))
+
+
+# ---------------------------------------------------------------------------------------
+# Linear allocation
+# ---------------------------------------------------------------------------------------
+def _health_states(vehicle):
+    h = ThrusterHealth.healthy(vehicle)
+    return [h, h.with_failed([3]), h.with_failed([0, 3]),
+            h.with_fault(1, effectiveness=0.4).with_fault(4, effectiveness=1.0, V_limit=12.0)]
+
+
+@pytest.mark.parametrize("method,key,scale", [("pinv", "P", False),
+                                              ("pinv-scaled", "P", True),
+                                              ("closed-form", "K", False)])
+def test_linear_allocation_equals_the_allocator(paper_vehicle, method, key, scale):
+    alloc = make_allocator(method, paper_vehicle)
+    V_max = np.broadcast_to(np.asarray(paper_vehicle.thruster_params.V_max, float), (6,))
+    rng = np.random.default_rng(6)
+    T = np.empty(6)
+    V = np.empty(6)
+    for health in _health_states(paper_vehicle):
+        s = alloc.setup(health)
+        data = kern.allocation_data(lb=s.lb, ub=s.ub, inv_e_Tnn=s._inv_e_Tnn, k1=s._k1,
+                                    k2=s._k2, V_cap=s._V_cap, V_max=V_max)
+        G = s.data[key]
+        # Demands from inside the bounds to ten times beyond them (clipping, scaling).
+        for tau in rng.normal(size=(40, 6)) * np.geomspace(5, 500, 40)[:, None]:
+            ref = alloc.allocate(tau, health)
+            kern.linear_allocation(tau, G, data, scale, T, V)
+            assert_allclose(T, ref.thrust, rtol=RTOL, atol=ATOL)
+            assert_allclose(V, np.clip(ref.voltage, -V_max, V_max), rtol=RTOL, atol=ATOL)
+
+
+# ---------------------------------------------------------------------------------------
+# Plant over a piece and an interval
+# ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("cond", ["nominal", "mixed"])
+@pytest.mark.parametrize("steps", [1, 2, 5])
+def test_piece_equals_the_python_piece(paper_vehicle, paper_model, cond, steps):
+    pl = _Plant(paper_vehicle, _conditions(6)[cond])
+    f = _vehicle_rhs_scalar(paper_model, (0.1, -0.05, 0.0))
+    vp = _vp(paper_model, (0.1, -0.05, 0.0))
+    plant = _plant_row(pl)[None]
+    Bm = np.ascontiguousarray(paper_model.B)
+    rng = np.random.default_rng(steps)
+    for _ in range(10):
+        y0 = np.concatenate([rng.normal(size=3), rng.uniform(-0.3, 0.3, 3),
+                             rng.normal(size=6) * 0.2])
+        n0 = np.where(pl.jammed, 0.0, rng.uniform(-15, 15, 6))
+        V = rng.uniform(-24, 24, 6)  # reverses some rotors inside the piece
+        y_ref, n_ref, e_ref = _piece_zoh_exact(f, pl, paper_model.B, y0.tolist(), n0, V, 0.1,
+                                               steps)
+        y, n = y0.copy(), n0.copy()
+        energy = kern.advance_piece(y, n, V, 0.1, steps, plant, 0, Bm, vp)
+        assert_allclose(y, y_ref, rtol=RTOL, atol=ATOL)
+        assert_allclose(n, n_ref, rtol=RTOL, atol=ATOL)
+        assert_allclose(energy, e_ref, rtol=RTOL)
+
+
+def test_interval_splits_at_plant_changes_like_the_python_loop(paper_vehicle, paper_model):
+    # Two changes inside one 0.1 s interval (at 0.023 s and 0.061 s), the second jams T2:
+    # the interval is three pieces of 1, 1 and 1 RK4 steps (ceil(2 * 0.023 / 0.1) ...).
+    conds = _conditions(6)
+    plants = [_Plant(paper_vehicle, conds["nominal"]),
+              _Plant(paper_vehicle, conds["nominal"].with_modifiers(3, {"thrust_scale": 0.0})),
+              _Plant(paper_vehicle, conds["mixed"])]
+    starts = np.array([0.0, 0.023, 0.061])
+    table = np.stack([_plant_row(p) for p in plants])
+    f = _vehicle_rhs_scalar(paper_model, (0.0, 0.0, 0.0))
+    vp = _vp(paper_model)
+    Bm = np.ascontiguousarray(paper_model.B)
+    y0 = np.array([0.1, -0.2, 0.3, 0.01, -0.02, 0.5, 0.2, 0.05, -0.05, 0.01, 0.02, -0.03])
+    n0 = np.array([10.0, -8.0, 5.0, 12.0, -3.0, 0.0])
+    V = np.array([-24.0, 24.0, 10.0, -5.0, 24.0, -24.0])
+    h, substeps = 0.1, 2
+    # Python: the loop of auvctl.simulation.simulate, piece by piece.
+    y_ref, n_ref, e_ref = y0.tolist(), n0.copy(), 0.0
+    cuts = [0.0, 0.023, 0.061, 0.1]
+    for i, (t_a, t_b) in enumerate(zip(cuts[:-1], cuts[1:], strict=True)):
+        pl = plants[i]
+        n_ref = np.where(pl.jammed, 0.0, n_ref)
+        steps = max(1, math.ceil(substeps * (t_b - t_a) / h - 1e-9))
+        y_ref, n_ref, de = _piece_zoh_exact(f, pl, paper_model.B, y_ref, n_ref, V, t_b - t_a,
+                                            steps)
+        e_ref += de
+    y, n = y0.copy(), n0.copy()
+    energy = kern.advance_interval(y, n, V, 0.0, 0.1, h, substeps, starts, table, Bm, vp)
+    assert_allclose(y, y_ref, rtol=RTOL, atol=ATOL)
+    assert_allclose(n, n_ref, rtol=RTOL, atol=ATOL)
+    assert_allclose(energy, e_ref, rtol=RTOL)
+    assert n[1] == 0.0  # jammed at 0.061 s: the rotor stops at once and stays at rest
