@@ -44,6 +44,7 @@ from numba import njit
 
 __all__ = [
     "rotor_speed",
+    "rotor_rk4",
     "vehicle_rhs",
     "control_law",
     "linear_allocation",
@@ -98,6 +99,8 @@ FLAG_PAPER_CONTROLLER = 1
 FLAG_ALLOCATE_CLIP = 2
 #: ... or linear with uniform scaling to the bounds.
 FLAG_ALLOCATE_SCALE = 4
+#: Write row ``k0`` of the log from the state first (the start of a run).
+FLAG_START = 8
 
 # -- divergence codes returned by :func:`run_intervals` (0: none) ---------------------------
 DIVERGED_NONFINITE = 1
@@ -316,6 +319,52 @@ def rotor_speed(n0: float, V: float, t: float, a: float, b: float, c: float) -> 
     kt = k * t
     m = m1 + d0 * k * math.exp(-kt) / (k - c * d0 * math.expm1(-kt))
     return s * m
+
+
+@njit(cache=True)
+def rotor_rk4(n: np.ndarray, V: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray,
+              dt: float, max_step: float, jammed: np.ndarray, out: np.ndarray) -> None:
+    """Rotor speeds after ``dt`` under held voltages, by classical RK4 sub-steps.
+
+    The integrator of :func:`auvctl.thruster.rotor_step` (``dn/dt = a V - b n - c |n| n``,
+    ``max(1, ceil(dt / max_step))`` equal sub-steps, a jammed rotor at 0 at the end),
+    element for element in the same order of operations: an integrator independent of the
+    closed form, for open-loop runs that check a model built on the closed form.
+
+    Parameters
+    ----------
+    n, V : (m,) ndarray
+        Speeds at the start [rps] and held voltages [V].
+    a, b, c : (m,) ndarray
+        Coefficients [rps/(V s)], [1/s], [1/rps].
+    dt : float
+        Step [s].
+    max_step : float
+        Largest sub-step [s].
+    jammed : (m,) bool ndarray
+        Rotors held at rest.
+    out : (m,) ndarray
+        Filled with the speeds at the end [rps] (may be ``n`` itself).
+    """
+    k = max(1, math.ceil(dt / max_step - 1e-9))
+    h = dt / k
+    hh = 0.5 * h
+    h6 = h / 6.0
+    for i in range(n.shape[0]):
+        aV = a[i] * V[i]
+        bi = b[i]
+        ci = c[i]
+        x = n[i]
+        for _ in range(k):
+            k1 = aV - bi * x - ci * abs(x) * x
+            y = x + hh * k1
+            k2 = aV - bi * y - ci * abs(y) * y
+            y = x + hh * k2
+            k3 = aV - bi * y - ci * abs(y) * y
+            y = x + h * k3
+            k4 = aV - bi * y - ci * abs(y) * y
+            x = x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        out[i] = 0.0 if jammed[i] else x
 
 
 # ---------------------------------------------------------------------------------------
@@ -789,8 +838,10 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
                   vp: np.ndarray, limits: np.ndarray, log: np.ndarray) -> int:
     """Run the closed loop from control instant ``k0`` up to (not including) ``k1``.
 
-    At each instant ``t_k`` (row ``k`` of ``log`` already holds the state, the delivered
-    thrust and, with the paper controller, the demand ``tau_d``; :func:`start` writes row 0):
+    At each instant ``t_k`` row ``k`` of ``log`` already holds the state, the delivered
+    thrust and, with the paper controller, the demand ``tau_d`` (with ``FLAG_START`` the
+    call first writes them for row ``k0`` from ``state``, with the held voltage taken as 0;
+    ``k1 = k0`` then only does that). Then, for ``k0 <= k < k1``:
 
     1. with ``FLAG_ALLOCATE_*`` the demand is allocated by :func:`linear_allocation`;
        otherwise the voltages and thrust commands come from ``V_in`` and ``T_in``
@@ -849,6 +900,16 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
     tau = np.empty(6)
     scale = (flags & FLAG_ALLOCATE_SCALE) != 0
     compiled_alloc = (flags & (FLAG_ALLOCATE_CLIP | FLAG_ALLOCATE_SCALE)) != 0
+    paper = (flags & FLAG_PAPER_CONTROLLER) != 0
+    if (flags & FLAG_START) != 0:
+        for i in range(m):
+            V[i] = 0.0
+        _log_state(log, k0, y, n, V, state[12 + m], plant, _epoch(t_grid[k0], epoch_starts),
+                   Bm, m)
+        if paper:
+            control_law(y, eta_ref[k0], gains, tau)
+            for j in range(6):
+                log[k0, c_tau + j] = tau[j]
     for k in range(k0, k1):
         t = t_grid[k]
         e = _epoch(t, epoch_starts)
@@ -874,28 +935,8 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
             return code
         e = _epoch(t_next, epoch_starts)
         _log_state(log, k + 1, y, n, V, state[12 + m], plant, e, Bm, m)
-        if (flags & FLAG_PAPER_CONTROLLER) != 0:
-            for j in range(6):
-                tau[j] = 0.0
+        if paper:
             control_law(y, eta_ref[k + 1], gains, tau)
             for j in range(6):
                 log[k + 1, c_tau + j] = tau[j]
     return 0
-
-
-@njit(cache=True)
-def start(flags: int, state: np.ndarray, t_grid: np.ndarray, eta_ref: np.ndarray,
-          gains: np.ndarray, epoch_starts: np.ndarray, plant: np.ndarray, Bm: np.ndarray,
-          log: np.ndarray) -> None:
-    """Write row 0 of ``log`` from the initial ``state`` (see :func:`run_intervals`)."""
-    m = Bm.shape[1]
-    y = state[:12]
-    n = state[12:12 + m]
-    e = _epoch(t_grid[0], epoch_starts)
-    V0 = np.zeros(m)
-    _log_state(log, 0, y, n, V0, state[12 + m], plant, e, Bm, m)
-    if (flags & FLAG_PAPER_CONTROLLER) != 0:
-        tau = np.zeros(6)
-        control_law(y, eta_ref[0], gains, tau)
-        for j in range(6):
-            log[0, 12 + 5 * m + j] = tau[j]

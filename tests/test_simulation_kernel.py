@@ -228,3 +228,23 @@ def test_interval_splits_at_plant_changes_like_the_python_loop(paper_vehicle, pa
     assert_allclose(n, n_ref, rtol=RTOL, atol=ATOL)
     assert_allclose(energy, e_ref, rtol=RTOL)
     assert n[1] == 0.0  # jammed at 0.061 s: the rotor stops at once and stays at rest
+
+
+def test_rotor_rk4_equals_the_python_rk4_step():
+    from auvctl.detection import rotor_step
+
+    rng = np.random.default_rng(9)
+    m = 8
+    a = rng.uniform(1, 10, m)
+    b = rng.uniform(1, 30, m)
+    c = rng.uniform(0, 2, m)
+    jammed = np.zeros(m, dtype=bool)
+    jammed[2] = True
+    out = np.empty(m)
+    for dt in (0.0025, 0.01, 0.1 / 3):  # one sub-step, four, and a length not a multiple
+        n0 = rng.uniform(-12, 12, m)
+        V = rng.uniform(-30, 30, m)
+        ref = rotor_step(n0, V, (a, b, c), dt, jammed=jammed, max_step=0.0025)
+        kern.rotor_rk4(n0, V, a, b, c, dt, 0.0025, jammed, out)
+        assert_allclose(out, ref, rtol=RTOL, atol=ATOL)
+        assert out[2] == 0.0
