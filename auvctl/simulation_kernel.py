@@ -940,3 +940,31 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
             for j in range(6):
                 log[k + 1, c_tau + j] = tau[j]
     return 0
+
+
+def warm_up() -> None:
+    """Compile :func:`run_intervals` for the argument types the simulator passes (or load it
+    from Numba's cache) by running a two-interval loop of a one-thruster plant."""
+    m, K = 1, 2
+    vp = np.zeros(VP_SIZE)
+    vp[VP_M:VP_M + 36:7] = 1.0  # identity mass matrix
+    vp[VP_MINV:VP_MINV + 36:7] = 1.0
+    plant = plant_row(a=np.ones(m), b=np.ones(m), c=np.ones(m), jammed=np.zeros(m, bool),
+                      thrust_gain=np.ones(m), Km2pi=np.ones(m), Ra=np.ones(m),
+                      thrust_scale=np.ones(m))[None]
+    alloc = allocation_data(lb=-np.ones(m), ub=np.ones(m), inv_e_Tnn=np.ones(m),
+                            k1=np.ones(m), k2=np.ones(m), V_cap=np.ones(m), V_max=np.ones(m))
+    cols = log_columns(m)
+    log = np.zeros((K + 1, max(s.stop for s in cols.values())))
+    state = np.zeros(12 + m + 2)
+    t_grid = np.arange(K + 1) * 0.1
+    zeros = np.zeros(m)
+    for flags in (FLAG_START | FLAG_PAPER_CONTROLLER | FLAG_ALLOCATE_CLIP,
+                  FLAG_PAPER_CONTROLLER):
+        run_intervals(0, K + 1, flags, state, zeros, zeros, np.zeros((m, 6)), alloc, t_grid,
+                      np.zeros((K + 1, 6)), np.ones(6), 0.1, 2, np.zeros(1), plant,
+                      np.ones((6, m)), vp, np.full(3, 10.0), log)
+
+
+if __name__ == "__main__":  # python -m auvctl.simulation_kernel: fill the compile cache
+    warm_up()

@@ -1,0 +1,247 @@
+"""Speed benchmark: the closed loop, the CLI, a campaign and the report, old and new side by side.
+
+Every measurement runs in a fresh Python process with ``PYTHONPATH`` set to the source tree
+being measured: this repository and, with ``--baseline DIR``, another checkout of auvctl
+(an older commit), so both are measured in the same run on the same machine under the same
+load. Only the public API and CLI that every version has are used.
+
+Measured:
+
+- the paper's Case 2 (500 s) with the pseudo-inverse, the closed forms and the fast QP at
+  10 Hz and 50 Hz control: best wall time of ``--repeat`` runs after one warm-up run;
+- ``auvctl simulate paper-case2`` as a process (with and without its figures): the first
+  call with an empty compile cache (what a fresh install pays) and the next ones;
+- the 100-run ``horizontal-faults`` campaign on 2 worker processes (``--campaign``):
+  process wall time and peak memory (sum over the process tree, sampled every 0.1 s);
+- ``auvctl report --quick`` and the full report of ``make demo`` (``--report``,
+  ``--report-full``): wall time and peak memory;
+- allocation per call (pinv, fast QP, cvxpy QP) on demands inside the thrust bounds.
+
+Results are printed and written to ``docs/benchmarks/speed.json`` and ``speed.rst``.
+
+Usage::
+
+    .venv/bin/python analysis/bench_speed.py [--baseline DIR] [--repeat 3] [--campaign]
+        [--report] [--report-full] [--no-write]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+OUT = ROOT / "docs" / "benchmarks"
+
+CASE2 = r"""
+import json, sys, time
+from auvctl.scenario import load_scenario
+rows = []
+for rate in (10, 50):
+    for name in ("pinv", "closed-form", "fast-qp"):
+        scen = load_scenario("paper-case2", [f"allocator.name={name}",
+                                              f"simulation.control_rate={rate}"])
+        alloc = scen.make_allocator()
+        scen.run(allocator=alloc)  # warm-up: compile cache, allocator set-up
+        best = min(_t(scen, alloc) for _ in range(REPEAT))
+        rows.append({"allocator": name, "control_rate_hz": rate, "wall_time_s": best})
+print(json.dumps(rows))
+"""
+
+CASE2_HEAD = r"""
+import time
+def _t(scen, alloc):
+    t0 = time.perf_counter()
+    scen.run(allocator=alloc)
+    return time.perf_counter() - t0
+"""
+
+ALLOCATION = r"""
+import json, time
+import numpy as np
+from auvctl.allocation import make_allocator
+from auvctl.params import load_vehicle
+vehicle = load_vehicle("paper-auv")
+rng = np.random.default_rng(0)
+taus = rng.uniform(-1, 1, (2000, 6)) * [60, 60, 60, 0, 20, 40]   # inside the bounds
+out = {}
+for name, n in (("pinv", 2000), ("fast-qp", 2000), ("qp", 200)):
+    a = make_allocator(name, vehicle)
+    a.allocate(taus[0])
+    t0 = time.perf_counter()
+    for tau in taus[:n]:
+        a.allocate(tau)
+    out[name] = (time.perf_counter() - t0) / n
+print(json.dumps(out))
+"""
+
+
+def _env(tree: Path, **extra: str) -> dict[str, str]:
+    env = dict(os.environ, PYTHONPATH=str(tree), MPLBACKEND="Agg")
+    env.update(extra)
+    return env
+
+
+def _python(tree: Path, code: str, **extra: str) -> object:
+    out = subprocess.run([sys.executable, "-c", code], env=_env(tree, **extra), check=True,
+                         capture_output=True, text=True, cwd=tempfile.gettempdir())
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _tree_rss(pid: int) -> int:
+    """Resident memory of ``pid`` and all its descendants [bytes] (Linux /proc)."""
+    children: dict[int, list[int]] = {}
+    rss: dict[int, int] = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as fh:
+                parts = fh.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        p = int(entry)
+        children.setdefault(int(parts[1]), []).append(p)
+        rss[p] = int(parts[21]) * os.sysconf("SC_PAGE_SIZE")
+    total, todo = 0, [pid]
+    while todo:
+        p = todo.pop()
+        total += rss.get(p, 0)
+        todo += children.get(p, [])
+    return total
+
+
+def _process(tree: Path, argv: list[str], **extra: str) -> dict[str, float]:
+    """Run ``python -m`` style CLI ``argv`` in ``tree``; wall time and peak tree RSS."""
+    code = "import sys; from auvctl.cli import main; sys.argv = ['auvctl'] + sys.argv[1:]; " \
+           "sys.exit(main())"
+    t0 = time.perf_counter()
+    proc = subprocess.Popen([sys.executable, "-c", code, *argv], env=_env(tree, **extra),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            cwd=tempfile.gettempdir())
+    peak = 0
+    while proc.poll() is None:
+        peak = max(peak, _tree_rss(proc.pid))
+        time.sleep(0.1)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(argv)} in {tree} failed: {proc.stderr.read().decode()}")
+    return {"wall_time_s": wall, "peak_rss_MB": peak / 2**20}
+
+
+def measure(tree: Path, args: argparse.Namespace) -> dict[str, object]:
+    print(f"== {tree.name}", flush=True)
+    commit = subprocess.run(["git", "-C", str(tree), "rev-parse", "--short", "HEAD"],
+                            capture_output=True, text=True).stdout.strip()
+    rec: dict[str, object] = {"commit": commit or "unknown"}
+    rec["case2"] = _python(tree, CASE2_HEAD + CASE2.replace("REPEAT", str(args.repeat)))
+    for r in rec["case2"]:
+        print(f"  Case 2, {r['allocator']:11s} {r['control_rate_hz']:2d} Hz: "
+              f"{r['wall_time_s']:.3f} s", flush=True)
+    rec["allocation_per_call_s"] = _python(tree, ALLOCATION)
+    print("  allocation per call: " + ", ".join(
+        f"{k} {1e6 * v:.1f} us" for k, v in rec["allocation_per_call_s"].items()), flush=True)
+    with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as tmp:
+        cli = {}
+        sim = ["simulate", "paper-case2", "--out", f"{tmp}/sim", "--overwrite", "--no-progress"]
+        cli["first_no_figures"] = _process(tree, sim + ["--no-figures"], NUMBA_CACHE_DIR=cache)
+        cli["later_no_figures"] = min(
+            (_process(tree, sim + ["--no-figures"], NUMBA_CACHE_DIR=cache) for _ in range(3)),
+            key=lambda r: r["wall_time_s"])
+        cli["later_with_figures"] = _process(tree, sim, NUMBA_CACHE_DIR=cache)
+        rec["cli_simulate"] = cli
+        for k, v in cli.items():
+            print(f"  auvctl simulate paper-case2 ({k}): {v['wall_time_s']:.2f} s", flush=True)
+        if args.campaign:
+            rec["campaign"] = _process(tree, ["campaign", "horizontal-faults", "--workers", "2",
+                                              "--out", f"{tmp}/camp", "--overwrite",
+                                              "--no-figures", "--no-progress"],
+                                       NUMBA_CACHE_DIR=cache)
+            print(f"  campaign horizontal-faults (100 runs, 2 workers): "
+                  f"{rec['campaign']['wall_time_s']:.1f} s, "
+                  f"{rec['campaign']['peak_rss_MB']:.0f} MB", flush=True)
+        if args.report or args.report_full:
+            rec["report_quick"] = _process(tree, ["report", "--quick", "--out", f"{tmp}/rq",
+                                                  "--overwrite"], NUMBA_CACHE_DIR=cache)
+            print(f"  report --quick: {rec['report_quick']['wall_time_s']:.1f} s, "
+                  f"{rec['report_quick']['peak_rss_MB']:.0f} MB", flush=True)
+        if args.report_full:
+            rec["report_full"] = _process(tree, ["report", "--out", f"{tmp}/rf", "--overwrite"],
+                                          NUMBA_CACHE_DIR=cache)
+            print(f"  report (make demo): {rec['report_full']['wall_time_s']:.1f} s, "
+                  f"{rec['report_full']['peak_rss_MB']:.0f} MB", flush=True)
+    return rec
+
+
+def _rst(record: dict) -> list[str]:
+    trees = record["trees"]
+    names = [f"{t['label']} ({t['commit']})" for t in trees]
+    lines = [".. Generated by analysis/bench_speed.py; do not edit.", "",
+             f".. list-table:: Measured in one run on {record['machine']['cpu_count']} cores, "
+             f"Python {record['machine']['python']} (load average at the start "
+             f"{record['machine']['load_average']})",
+             "   :header-rows: 1", "", "   * - measurement"]
+    lines += [f"     - {n}" for n in names]
+
+    def row(label: str, values: list[str]) -> None:
+        lines.append(f"   * - {label}")
+        lines.extend(f"     - {v}" for v in values)
+
+    for i, r in enumerate(trees[0]["case2"]):
+        row(f"Case 2, ``{r['allocator']}``, {r['control_rate_hz']} Hz [s]",
+            [f"{t['case2'][i]['wall_time_s']:.3f}" for t in trees])
+    for k in trees[0]["allocation_per_call_s"]:
+        row(f"allocation per call, ``{k}`` [us]",
+            [f"{1e6 * t['allocation_per_call_s'][k]:.1f}" for t in trees])
+    labels = {"first_no_figures": "first after install (compile), no figures",
+              "later_no_figures": "later, no figures", "later_with_figures": "later, figures"}
+    for k, text in labels.items():
+        row(f"``auvctl simulate paper-case2``, {text} [s]",
+            [f"{t['cli_simulate'][k]['wall_time_s']:.2f}" for t in trees])
+    for key, text in (("campaign", "campaign ``horizontal-faults``, 100 runs, 2 workers"),
+                      ("report_quick", "``auvctl report --quick``"),
+                      ("report_full", "``make demo`` (full report)")):
+        if all(key in t for t in trees):
+            row(f"{text} [s]", [f"{t[key]['wall_time_s']:.1f}" for t in trees])
+            row(f"{text}, peak memory [MB]", [f"{t[key]['peak_rss_MB']:.0f}" for t in trees])
+    return lines
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--baseline", type=Path, help="another auvctl checkout to measure beside")
+    ap.add_argument("--repeat", type=int, default=3, help="timed Case 2 runs (best is kept)")
+    ap.add_argument("--campaign", action="store_true", help="also the 100-run campaign")
+    ap.add_argument("--report", action="store_true", help="also report --quick")
+    ap.add_argument("--report-full", action="store_true", help="also the full report")
+    ap.add_argument("--no-write", action="store_true", help="print only")
+    args = ap.parse_args()
+
+    record = {"machine": {"platform": platform.platform(), "cpu_count": os.cpu_count(),
+                          "python": platform.python_version(),
+                          "load_average": " ".join(f"{x:.1f}" for x in os.getloadavg())},
+              "trees": []}
+    if args.baseline is not None:
+        base = measure(args.baseline.resolve(), args)
+        base["label"] = "before (baseline checkout)"
+        record["trees"].append(base)
+    new = measure(ROOT, args)
+    new["label"] = "now (this tree)"
+    record["trees"].append(new)
+    if args.no_write:
+        return
+    OUT.mkdir(parents=True, exist_ok=True)
+    (OUT / "speed.json").write_text(json.dumps(record, indent=2) + "\n")
+    (OUT / "speed.rst").write_text("\n".join(_rst(record)) + "\n")
+    print(f"wrote {OUT / 'speed.json'} and {OUT / 'speed.rst'}")
+
+
+if __name__ == "__main__":
+    main()
