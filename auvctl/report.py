@@ -68,7 +68,8 @@ class ReportOutcome:
 
 
 def build_report(out: Path, quick: bool = False, studies: list[str] | None = None,
-                 progress: Callable[[str], None] | None = None) -> ReportOutcome:
+                 progress: Callable[[str], None] | None = None,
+                 on_step: Callable[[str, str], None] | None = None) -> ReportOutcome:
     """Run the studies and write ``out/index.html``.
 
     Parameters
@@ -81,6 +82,10 @@ def build_report(out: Path, quick: bool = False, studies: list[str] | None = Non
         Keys of the studies to run (default: all of :data:`auvctl.studies.STUDIES`).
     progress : callable, optional
         Called with each study's key when it has finished (the CLI advances a progress bar).
+    on_step : callable, optional
+        Called as ``on_step(key, message)`` when a study starts (message ``"started"``) and
+        whenever it reports inner progress (e.g. ``"horizontal-faults: 37/100 runs"``); the
+        study receives it as its ``progress`` argument.
 
     Returns
     -------
@@ -95,7 +100,14 @@ def build_report(out: Path, quick: bool = False, studies: list[str] | None = Non
         folder = out / key
         folder.mkdir(exist_ok=True)
         try:
-            outcome.results.append(load_study(key).run(folder, quick=quick))
+            study = load_study(key)
+            if on_step is None:
+                outcome.results.append(study.run(folder, quick=quick))
+            else:
+                on_step(key, "started")
+                outcome.results.append(study.run(
+                    folder, quick=quick,
+                    progress=lambda message, key=key: on_step(key, message)))
         except Exception as exc:  # a failing study must not lose the others' results
             outcome.failures[key] = f"{type(exc).__name__}: {exc}"
             (folder / "error.txt").write_text(traceback.format_exc())

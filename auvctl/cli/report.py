@@ -4,8 +4,13 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
+from typing import TextIO
 
 from ._common import add_out_argument, prepare_out_dir
+
+#: Least time between two progress lines of one study when stderr is not a terminal [s].
+LINE_INTERVAL_S = 3.0
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -14,7 +19,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="reproduce the paper and our comparisons as an HTML report",
         description="Run every study (thruster tests, linear analysis, allocation, the "
         "paper's Cases 1 and 2, fault cases, detection, campaigns) and write a "
-        "self-contained HTML report, OUT/index.html, with captioned figures and tables.",
+        "self-contained HTML report, OUT/index.html, with captioned figures and tables. "
+        "Progress (the running study and its runs or cases) goes to stderr: a bar on a "
+        "terminal, one line every few seconds otherwise (a log file).",
     )
     add_out_argument(p, "out/report")
     p.add_argument("--quick", action="store_true",
@@ -25,9 +32,58 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def run(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
+class _Lines:
+    """Progress as plain lines (for a log file): each study's start and end, and its inner
+    progress at most every :data:`LINE_INTERVAL_S` seconds."""
 
+    def __init__(self, keys: list[str], stream: TextIO) -> None:
+        self.keys = keys
+        self.stream = stream
+        self.t0 = time.perf_counter()
+        self.study_t0 = self.t0
+        self.last = 0.0
+
+    def _line(self, key: str, text: str) -> None:
+        now = time.perf_counter()
+        i = self.keys.index(key) + 1 if key in self.keys else 0
+        print(f"report [{i}/{len(self.keys)}] {key} ({now - self.study_t0:.0f} s; "
+              f"{now - self.t0:.0f} s in all): {text}", file=self.stream, flush=True)
+        self.last = now
+
+    def step(self, key: str, message: str) -> None:
+        if message == "started":
+            self.study_t0 = time.perf_counter()
+            self._line(key, "started")
+        elif time.perf_counter() - self.last >= LINE_INTERVAL_S:
+            self._line(key, message)
+
+    def done(self, key: str) -> None:
+        self._line(key, "done")
+
+    def close(self) -> None:
+        pass
+
+
+class _Bar:
+    """Progress as a bar over the studies, its label the running study and its message."""
+
+    def __init__(self, keys: list[str], stream: TextIO) -> None:
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=len(keys), desc="report", unit="study", file=stream)
+
+    def step(self, key: str, message: str) -> None:
+        self.bar.set_postfix_str(f"{key}: {message}", refresh=True)
+
+    def done(self, key: str) -> None:
+        self.bar.set_postfix_str(f"{key} done", refresh=False)
+        self.bar.update(1)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def run(args: argparse.Namespace) -> int:
     from ..exceptions import InputError
     from ..report import build_report
     from ..studies import STUDIES
@@ -41,15 +97,12 @@ def run(args: argparse.Namespace) -> int:
     if unknown:
         raise InputError(f"unknown study {unknown[0]!r}; known: {', '.join(STUDIES)}")
     out = prepare_out_dir(args.out, ["index.html"], args.overwrite)
-    bar = tqdm(total=len(keys), desc="report", unit="study", file=sys.stderr,
-               disable=None)
-
-    def progress(key: str) -> None:
-        bar.set_postfix_str(f"{key} done")
-        bar.update(1)
-
-    outcome = build_report(out, quick=args.quick, studies=keys, progress=progress)
-    bar.close()
+    shown = (_Bar if sys.stderr.isatty() else _Lines)(keys, sys.stderr)
+    try:
+        outcome = build_report(out, quick=args.quick, studies=keys, progress=shown.done,
+                               on_step=shown.step)
+    finally:
+        shown.close()
     print(f"wrote {outcome.index} ({len(outcome.results)} studies, "
           f"{outcome.wall_time_s:.0f} s)")
     if outcome.failures:

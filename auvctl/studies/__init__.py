@@ -1,15 +1,18 @@
 """Studies: the analyses behind the report, one module per study.
 
-Each study module has a ``TITLE`` and a function ``run(out, quick=False) -> StudyResult``
-that writes its figures (PNG and SVG) and tables (CSV and Markdown) into the folder ``out``
-and returns what it wrote, each figure with a caption and, where the paper shows the same
-thing, the paper's number beside ours. :mod:`auvctl.report` runs them all; the scripts in
-``analysis/`` run one each from the command line.
+Each study module has a ``TITLE`` and a function
+``run(out, quick=False, progress=None) -> StudyResult`` that reports its inner work (runs,
+cases, parts) through ``progress(message)`` if given, writes its figures (PNG and SVG) and
+tables (CSV and Markdown) into the folder ``out`` and returns what it wrote, each figure with
+a caption and, where the paper shows the same thing, the paper's number beside ours.
+:mod:`auvctl.report` runs them all; the scripts in ``analysis/`` run one each from the
+command line.
 """
 
 from __future__ import annotations
 
 import importlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
@@ -107,7 +110,8 @@ class Study(Protocol):
 
     TITLE: str
 
-    def run(self, out: Path, quick: bool = False) -> StudyResult:
+    def run(self, out: Path, quick: bool = False,
+            progress: Callable[[str], None] | None = None) -> StudyResult:
         """Run the study into ``out``.
 
         Parameters
@@ -116,6 +120,9 @@ class Study(Protocol):
             Folder to write into (exists).
         quick : bool
             Shorter version for CI.
+        progress : callable, optional
+            Called with a short message (``"case 2 of 4"``, ``"37/100 runs"``) as the study
+            moves on, at least every few seconds of work.
         """
         ...
 

@@ -3,6 +3,7 @@ compared on the same demands (paper section III; Choi & Kondo)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +22,8 @@ __all__ = ["TITLE", "run"]
 TITLE = "Thrust allocation: fault cases, attainable sets, pseudo-inverse against QP"
 
 
-def run(out: Path, quick: bool = False) -> StudyResult:
+def run(out: Path, quick: bool = False,
+        progress: Callable[[str], None] | None = None) -> StudyResult:
     """Tabulate all fault cases of the paper's vehicle, draw attainable sets and compare the
     allocators on demands drawn from the healthy attainable set.
 
@@ -31,6 +33,8 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         Folder to write into (exists).
     quick : bool, default False
         Fewer Monte Carlo samples (200 instead of 2000) and demands (100 instead of 500).
+    progress : callable, optional
+        Called with the part being computed.
 
     Returns
     -------
@@ -44,6 +48,8 @@ def run(out: Path, quick: bool = False) -> StudyResult:
               "per fault case (Eqs. 21-23); we add the ±24 V bounds as a QP. The attainable "
               "set is the zonotope B·[T_min, T_max] of what the working thrusters can "
               f"produce. Monte Carlo shares use {n_samples} seeded samples.")
+    say = progress or (lambda _message: None)
+    say("fault cases (1/3)")
     table = fault_case_table(paper, n_samples=n_samples, seed=0)
     table.caption = ("Every subset of failed thrusters of the paper's vehicle: rank of the "
                      "remaining B, lost and coupled DOFs, the paper's closed form, and the "
@@ -51,6 +57,7 @@ def run(out: Path, quick: bool = False) -> StudyResult:
     table.save(out / "fault_cases")
     result.tables.append(TableOut("fault_cases", table))
 
+    say("attainable sets (2/3)")
     demands = attainable_demands(paper, 60, seed=1)
     demands[:, [2, 3, 4]] = 0.0
     for stem, failed, text in (
@@ -72,6 +79,7 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         "fault_volumes", "Attainable volume left by each fault set with up to two failed "
                          "thrusters, relative to the healthy vehicle."))
 
+    say(f"allocators on {n_demands} demands (3/3)")
     taus = attainable_demands(paper, n_demands, seed=2)
     allocators = [make_allocator(name, paper) for name in ALLOCATOR_NAMES]
     for label, health in (("healthy", None),

@@ -22,6 +22,8 @@ Parts (each also a function taking the output folder):
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -88,7 +90,10 @@ FAULT_SETS: tuple[tuple[str, ...], ...] = (
 VEHICLE_STEP = 0.1
 
 
-def _save(fig, out: Path, stem: str, caption: str, paper: str = "") -> FigureOut:
+def _save(fig, out: Path, stem: str, caption: str, paper: str = "",
+          progress: Callable[[str], None] | None = None) -> FigureOut:
+    if progress is not None:
+        progress(f"figure {stem}")
     save_figure(fig, out / stem)
     return FigureOut(stem, caption, paper)
 
@@ -100,6 +105,7 @@ def _table(t: Table, out: Path) -> TableOut:
 
 # -- 1. thruster ----------------------------------------------------------------------------
 def thruster_part(out: Path, quick: bool = False, vehicle_name: str = "paper-auv",
+                  progress: Callable[[str], None] | None = None,
                   thruster: str = "T1") -> StudyResult:
     """Thruster linearisation across the supply range; figures and tables into ``out``.
 
@@ -111,6 +117,8 @@ def thruster_part(out: Path, quick: bool = False, vehicle_name: str = "paper-auv
         Fewer operating points.
     vehicle_name : str
         Vehicle whose thruster to analyse.
+    progress : callable, optional
+        Called with the figure being made.
     thruster : str
         Thruster name or number.
 
@@ -118,13 +126,14 @@ def thruster_part(out: Path, quick: bool = False, vehicle_name: str = "paper-auv
     -------
     StudyResult
     """
+    save = partial(_save, progress=progress)
     vehicle = load_vehicle(vehicle_name)
     p = vehicle.thruster_params.take(vehicle.thruster_index(thruster))
     res = StudyResult("linear-thruster", "Linearised thruster", "")
     voltages = np.linspace(-24, 24, 9 if quick else 17)
     tct = thruster_time_constant_table(p, voltages)
     res.tables.append(_table(tct, out))
-    res.figures.append(_save(
+    res.figures.append(save(
         thruster_time_constant_plot(tct), out, "thruster_time_constants",
         "Time constant of the linearised thruster against the operating voltage, from the "
         "formula, the eigenvalue and control.step_info (they agree to 0.02 %), and the "
@@ -144,7 +153,7 @@ def thruster_part(out: Path, quick: bool = False, vehicle_name: str = "paper-auv
                "thrust change is second order, Tnn (dn)^2.",
                "Away from rest error_T ~ |dn| / (2 |n0|): 0.1 V is small for |V0| >= 3 V.")), out))
     show = [-24.0, -6.0, 3.0, 12.0, 24.0]
-    res.figures.append(_save(
+    res.figures.append(save(
         step_comparison_plot([cmps[v] for v in show], labels=[f"V0 = {v:g} V" for v in show],
                              title="Thruster: 0.1 V steps, nonlinear (solid) vs linear "
                                    "(dashed)"),
@@ -165,14 +174,14 @@ def thruster_part(out: Path, quick: bool = False, vehicle_name: str = "paper-auv
          "linear model (dT/dV = 0)": (1e3 * c0.linear[1], ":")},
         "time t [ms]", "thrust change ΔT [mN]",
         title="A 0.1 V step from rest: the thrust responds only to second order")
-    res.figures.append(_save(
+    res.figures.append(save(
         ax.figure, out, "thruster_thrust_at_rest",
         f"About rest the quadratic thrust map has zero slope, so the linear V-to-T model has "
         f"zero gain; the actual thrust change is Tnn (g dV)^2 = {1e3 * predicted[-1]:.2f} mN "
         f"for dV = 0.1 V (g = {g:.4f} rps/V), reached with the speed's lag squared."))
     lins = {V0: linearize_thruster(p, V0) for V0 in (0.0, 12.0, 24.0)}
     w = np.logspace(0, 3, 400)
-    res.figures.append(_save(
+    res.figures.append(save(
         bode_magnitude_phase_plot({f"V → n, V0 = {v:g} V": lin.sys[0, 0]
                                    for v, lin in lins.items()}, w, units="rps/V",
                                   title="Linearised thruster, voltage to speed"),
@@ -180,7 +189,7 @@ def thruster_part(out: Path, quick: bool = False, vehicle_name: str = "paper-auv
         "Bode diagram of the linearised thruster, voltage to speed: first-order lags with "
         f"corner frequencies {-lins[0.0].a:.1f} rad/s at rest and {-lins[24.0].a:.1f} rad/s "
         "at 24 V."))
-    res.figures.append(_save(
+    res.figures.append(save(
         bode_magnitude_phase_plot({f"V → T, V0 = {v:g} V": lin.sys[1, 0]
                                    for v, lin in lins.items() if v != 0}, w, units="N/V",
                                   title="Linearised thruster, voltage to thrust"),
@@ -195,8 +204,8 @@ def thruster_part(out: Path, quick: bool = False, vehicle_name: str = "paper-auv
 
 
 # -- 2. vehicle -----------------------------------------------------------------------------
-def vehicle_part(out: Path, quick: bool = False,
-                 vehicle_name: str = "paper-auv") -> StudyResult:
+def vehicle_part(out: Path, quick: bool = False, vehicle_name: str = "paper-auv",
+                 progress: Callable[[str], None] | None = None) -> StudyResult:
     """Vehicle linearisation about hover and cruises; figures and tables into ``out``.
 
     Parameters
@@ -205,11 +214,14 @@ def vehicle_part(out: Path, quick: bool = False,
     quick : bool
         Shorter step windows and fewer operating points.
     vehicle_name : str
+    progress : callable, optional
+        Called with the figure being made.
 
     Returns
     -------
     StudyResult
     """
+    save = partial(_save, progress=progress)
     vehicle = load_vehicle(vehicle_name)
     model = VehicleModel(vehicle)
     res = StudyResult("linear-vehicle", "Linearised vehicle", "")
@@ -234,7 +246,7 @@ def vehicle_part(out: Path, quick: bool = False,
         res.tables.append(_table(modes_table(lins[key], f"vehicle_modes_{stem}"), out))
         res.tables.append(_table(per_dof_table(lins[key], f"vehicle_per_dof_{stem}"), out))
     res.tables.append(_table(restoring_modes_table(vehicle, lins["hover"]), out))
-    res.figures.append(_save(
+    res.figures.append(save(
         pole_map_plot({k: lin.poles() for k, lin in lins.items()},
                       title="Open-loop vehicle poles").figure,
         out, "vehicle_poles",
@@ -287,7 +299,7 @@ def vehicle_part(out: Path, quick: bool = False,
         panels.append((f"step {'XYZKMN'[dof]} → {cmps['hover', dof].outputs[k]}",
                        [(cmps[key, dof], k, key) for key in ("hover", "surge 0.25 m/s",
                                                              "oblique 0.25 m/s")]))
-    res.figures.append(_save(
+    res.figures.append(save(
         step_panels_plot(panels, ncols=2,
                          title="Vehicle: 0.1 N / 0.1 N m steps, nonlinear (solid) vs linear "
                                "(dashed)"),
@@ -295,7 +307,7 @@ def vehicle_part(out: Path, quick: bool = False,
         "Small-signal check of the vehicle: the response of each DOF to a 0.1 N (N m) step "
         "of its own force, about hover and two cruises; linear within 2 % of nonlinear."))
     hov = lins["hover"].sys
-    res.figures.append(_save(
+    res.figures.append(save(
         bode_magnitude_phase_plot(
             {f"{'XYZKMN'[i]} → {['u', 'v', 'w', 'phi', 'theta', 'r'][i]}":
              hov[[6, 7, 8, 3, 4, 11][i], i] for i in range(6)},
@@ -314,7 +326,8 @@ def vehicle_part(out: Path, quick: bool = False,
 
 
 # -- 3. loop --------------------------------------------------------------------------------
-def loop_part(out: Path, quick: bool = False, vehicle_name: str = "paper-auv") -> StudyResult:
+def loop_part(out: Path, quick: bool = False, vehicle_name: str = "paper-auv",
+              progress: Callable[[str], None] | None = None) -> StudyResult:
     """Closed-loop linear analysis; figures and tables into ``out``.
 
     Parameters
@@ -323,11 +336,14 @@ def loop_part(out: Path, quick: bool = False, vehicle_name: str = "paper-auv") -
     quick : bool
         Fewer sweep points and fault sets.
     vehicle_name : str
+    progress : callable, optional
+        Called with the figure being made.
 
     Returns
     -------
     StudyResult
     """
+    save = partial(_save, progress=progress)
     vehicle = load_vehicle(vehicle_name)
     model = VehicleModel(vehicle)
     gains = ControllerGains()
@@ -361,14 +377,14 @@ def loop_part(out: Path, quick: bool = False, vehicle_name: str = "paper-auv") -
     lags = [0.0, 1.0, 5.0] if quick else [0.0, 1.0, 2.0, 5.0]
     sweep = margin_sweep_table(vehicle, periods, lags, None, gains)
     res.tables.append(_table(sweep, out))
-    res.figures.append(_save(
+    res.figures.append(save(
         margin_sweep_plot(sweep, title="Loop-at-a-time margins at the plant input, hover"),
         out, "loop_margin_sweep",
         "Phase and gain margins of each loop broken at the plant input against the control "
         "period (zero-order hold) for several thruster lags: the hold costs about "
         "omega_c h / 2 of phase, the lag omega_c tau; at the default 10 Hz the margins stay "
         "above 66 deg and 20 dB."))
-    res.figures.append(_save(
+    res.figures.append(save(
         pole_map_zoom_plot({"continuous, no thruster lag": loop0.poles(),
                             "continuous, thruster lag": loop.poles(),
                             f"ZOH {h0:g} s, thruster lag (s = ln z / h)": loop.poles(h0)},
@@ -376,7 +392,7 @@ def loop_part(out: Path, quick: bool = False, vehicle_name: str = "paper-auv") -
         out, "loop_poles",
         "Closed-loop poles at hover: continuous without and with thruster lag, and sampled "
         "at the default control rate (discrete poles mapped to s = ln z / h)."))
-    res.figures.append(_save(
+    res.figures.append(save(
         bode_magnitude_phase_plot(
             {f"L_{'XYZKMN'[i]} ({DOF_LABELS[i]})": loop.loop_transfer(i)
              for i in controlled_channels(loop)}
@@ -443,7 +459,7 @@ def loop_part(out: Path, quick: bool = False, vehicle_name: str = "paper-auv") -
                [(cmp_h[name], dof, "hover (thrusters at rest)"),
                 (cmp_s[name], dof, "heavy cruise (thrusters spinning)")])
               for dof, _, name in steps]
-    res.figures.append(_save(
+    res.figures.append(save(
         step_panels_plot(panels, ncols=2, title="Closed loop: nonlinear (solid) vs linear "
                                                 "(dashed)"),
         out, "loop_step_overlay",
@@ -456,7 +472,8 @@ def loop_part(out: Path, quick: bool = False, vehicle_name: str = "paper-auv") -
     return res
 
 
-def run(out: Path, quick: bool = False) -> StudyResult:
+def run(out: Path, quick: bool = False,
+        progress: Callable[[str], None] | None = None) -> StudyResult:
     """Run the three parts into ``out`` and return everything they wrote.
 
     Parameters
@@ -465,6 +482,8 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         Folder to write into (created if missing).
     quick : bool
         Shorter version (fewer operating points, sweep points and fault sets).
+    progress : callable, optional
+        Called with the part and the figure being made.
 
     Returns
     -------
@@ -477,8 +496,10 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         intro="The thruster, the vehicle and the closed loop linearised with python-control "
               "about their operating points and checked against the nonlinear models: time "
               "constants, modes, margins under sampling, thruster lag and faults.")
-    for part in (thruster_part, vehicle_part, loop_part):
-        r = part(out, quick)
+    for i, part in enumerate((thruster_part, vehicle_part, loop_part), start=1):
+        name = part.__name__.removesuffix("_part")
+        r = part(out, quick, progress=None if progress is None
+                 else lambda m, name=name, i=i: progress(f"{name} ({i}/3): {m}"))
         result.figures += r.figures
         result.tables += r.tables
         result.comparisons += r.comparisons

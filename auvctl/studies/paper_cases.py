@@ -3,6 +3,7 @@ Figs. 7-12, with the pseudo-inverse and the QP."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 from ..plotting._style import save_figure
@@ -25,7 +26,8 @@ RUNS = [
 ]
 
 
-def run(out: Path, quick: bool = False) -> StudyResult:
+def run(out: Path, quick: bool = False,
+        progress: Callable[[str], None] | None = None) -> StudyResult:
     """Simulate the paper's two cases and compare allocators.
 
     Parameters
@@ -33,7 +35,9 @@ def run(out: Path, quick: bool = False) -> StudyResult:
     out : pathlib.Path
         Folder to write into (exists).
     quick : bool, default False
-        Unused: the four 500 s runs take about 4 s in all.
+        Unused: the four 500 s runs take well under a second in all.
+    progress : callable, optional
+        Called with the run and the figure being made.
 
     Returns
     -------
@@ -45,9 +49,14 @@ def run(out: Path, quick: bool = False) -> StudyResult:
               "of Eqs. 19-20 at 10 Hz, allocation, DC-motor thrusters, 6-DOF vehicle) on the "
               "paper's path. In Case 2 the allocator learns of each fault at once, as the paper "
               "assumes.")
-    runs = {label: load_scenario(name, overrides).run() for label, name, overrides in RUNS}
+    say = progress or (lambda _message: None)
+    runs = {}
+    for i, (label, name, overrides) in enumerate(RUNS, start=1):
+        say(f"run {i}/{len(RUNS)}: {label}")
+        runs[label] = load_scenario(name, overrides).run()
     c1, c2 = runs["Case 1, pinv"], runs["Case 2, pinv"]
     for key, res in (("case1", c1), ("case2", c2)):
+        say(f"figures of {key}")
         save_figure(path_plot(res), out / f"{key}_path")
         save_figure(thrust_plot(res), out / f"{key}_thrust")
         save_figure(error_plot(res), out / f"{key}_error")
