@@ -537,6 +537,14 @@ class OracleHealthEstimator:
             self._cache[key] = health
         return self._cache[key]
 
+    def change_times(self) -> list[float]:
+        """Sorted times at which the belief can change [s]: each fault's detection time and,
+        for a fault that ends, the end plus the detection delay. Between two of them
+        :meth:`update` returns the same :class:`~auvctl.health.ThrusterHealth` object."""
+        return sorted({f.detection_time for f in self.schedule.faults}
+                      | {f.end_time + f.detection_delay for f in self.schedule.faults
+                         if f.end_time is not None})
+
     def reset(self, vehicle: Vehicle, t0: float) -> ThrusterHealth:
         self._vehicle = vehicle
         self._cache = {}

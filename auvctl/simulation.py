@@ -60,7 +60,8 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .allocation import Allocator
+from . import simulation_kernel as kernel
+from .allocation import AllocationSetup, Allocator
 from .controller import ControllerGains, control_law
 from .exceptions import InputError, ParameterError, SimulationError
 from .faults import (
@@ -249,82 +250,6 @@ def rotor_speed_zoh(
 
 
 # ---------------------------------------------------------------------------------------
-# Vehicle right-hand side in scalar arithmetic
-# ---------------------------------------------------------------------------------------
-def _vehicle_rhs_scalar(
-    model: VehicleModel, ocean_current: ArrayLike
-) -> Callable[[list[float], list[float]], list[float]]:
-    """``f(x, tau) -> x_dot`` for the 12 vehicle states, as plain-float lists.
-
-    The same equations as :meth:`VehicleModel.rhs` (Fossen 2021: Eq. 2.18 / 2.41 for J,
-    Thm. 3.2 for C, Eq. 4.6 for g; constant irrotational current as in section 10.3),
-    written out term by term; about 15 times faster than the numpy version for one state.
-    """
-    v = model.vehicle
-    Mr = [[float(x) for x in row] for row in model.M]
-    Mir = [[float(x) for x in row] for row in model.M_inv]
-    lin = [float(-x) for x in v.linear_damping]
-    quad = [float(-x) for x in v.quadratic_damping]
-    W, Bf = float(v.weight), float(v.buoyancy)
-    xg, yg, zg = (float(x) for x in v.r_G)
-    xb, yb, zb = (float(x) for x in v.r_B)
-    WB = W - Bf
-    gy = yg * W - yb * Bf
-    gz = zg * W - zb * Bf
-    gx = xg * W - xb * Bf
-    vcn, vce, vcd = (float(x) for x in np.asarray(ocean_current, dtype=float))
-    has_current = (vcn, vce, vcd) != (0.0, 0.0, 0.0)
-    cos, sin = math.cos, math.sin
-
-    def f(x: list[float], tau: list[float]) -> list[float]:
-        _, _, _, phi, th, psi, u, vv, w, p, q, r = x
-        cf, sf, ct, st, cp, sp = cos(phi), sin(phi), cos(th), sin(th), cos(psi), sin(psi)
-        R00, R01, R02 = cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st
-        R10, R11, R12 = sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf
-        R20, R21, R22 = -st, ct * sf, ct * cf
-        t1 = sf * q + cf * r
-        if has_current:
-            cu = R00 * vcn + R10 * vce + R20 * vcd  # v_c in body = J1^T v_c
-            cv = R01 * vcn + R11 * vce + R21 * vcd
-            cw = R02 * vcn + R12 * vce + R22 * vcd
-        else:
-            cu = cv = cw = 0.0
-        ur, vr, wr = u - cu, vv - cv, w - cw
-        a0, a1, a2, b0, b1, b2 = (
-            row[0] * ur + row[1] * vr + row[2] * wr + row[3] * p + row[4] * q + row[5] * r
-            for row in Mr
-        )
-        f0 = tau[0] - (q * a2 - r * a1) - (lin[0] + quad[0] * abs(ur)) * ur - WB * st
-        f1 = tau[1] - (r * a0 - p * a2) - (lin[1] + quad[1] * abs(vr)) * vr + WB * ct * sf
-        f2 = tau[2] - (p * a1 - q * a0) - (lin[2] + quad[2] * abs(wr)) * wr + WB * ct * cf
-        f3 = (tau[3] - (vr * a2 - wr * a1 + q * b2 - r * b1) - (lin[3] + quad[3] * abs(p)) * p
-              - (-gy * ct * cf + gz * ct * sf))
-        f4 = (tau[4] - (wr * a0 - ur * a2 + r * b0 - p * b2) - (lin[4] + quad[4] * abs(q)) * q
-              - (gz * st + gx * ct * cf))
-        f5 = (tau[5] - (ur * a1 - vr * a0 + p * b1 - q * b0) - (lin[5] + quad[5] * abs(r)) * r
-              - (-gx * ct * sf - gy * st))
-        d0, d1, d2, d3, d4, d5 = (
-            row[0] * f0 + row[1] * f1 + row[2] * f2 + row[3] * f3 + row[4] * f4 + row[5] * f5
-            for row in Mir
-        )
-        if has_current:  # d/dt (J1^T v_c) = -omega x (J1^T v_c)
-            d0 -= q * cw - r * cv
-            d1 -= r * cu - p * cw
-            d2 -= p * cv - q * cu
-        return [
-            R00 * u + R01 * vv + R02 * w,
-            R10 * u + R11 * vv + R12 * w,
-            R20 * u + R21 * vv + R22 * w,
-            p + t1 * st / ct,
-            cf * q - sf * r,
-            t1 / ct,
-            d0, d1, d2, d3, d4, d5,
-        ]
-
-    return f
-
-
-# ---------------------------------------------------------------------------------------
 # The plant over one piece of a control interval
 # ---------------------------------------------------------------------------------------
 class _Plant:
@@ -366,33 +291,6 @@ class _Plant:
 
     def power(self, n: NDArray, V: NDArray) -> float:
         return float(np.sum(electrical_power(n, V, self.params_R)))
-
-
-def _piece_zoh_exact(
-    f: Callable, plant: _Plant, B: NDArray, y: list[float], n0: NDArray, V: NDArray,
-    dt: float, steps: int,
-) -> tuple[list[float], NDArray, float]:
-    """Advance over ``dt`` with held ``V``: exact rotors, RK4 vehicle. Returns (y, n, energy)."""
-    h = dt / steps
-    nodes = np.arange(2 * steps + 1) * (0.5 * h)
-    n_nodes = rotor_speed_zoh(n0, V, nodes, plant.a, plant.b, plant.c)
-    if plant.any_jammed:
-        n_nodes[plant.jammed] = 0.0
-    taus = (B @ plant.thrust(n_nodes)).T.tolist()
-    # Electrical power at the nodes; RK4 on a pure quadrature is Simpson's rule.
-    P = np.sum(V[:, None] * (V[:, None] - plant.Km2pi[:, None] * n_nodes)
-               / plant.Ra[:, None], axis=0)
-    energy = float(h / 6.0 * np.sum(P[0:-1:2] + 4.0 * P[1::2] + P[2::2]))
-    hh, h6 = 0.5 * h, h / 6.0
-    for j in range(steps):
-        t0, tm, t1 = taus[2 * j], taus[2 * j + 1], taus[2 * j + 2]
-        k1 = f(y, t0)
-        k2 = f([a + hh * b for a, b in zip(y, k1, strict=True)], tm)
-        k3 = f([a + hh * b for a, b in zip(y, k2, strict=True)], tm)
-        k4 = f([a + h * b for a, b in zip(y, k3, strict=True)], t1)
-        y = [a + h6 * (b1 + 2.0 * (b2 + b3) + b4)
-             for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4, strict=True)]
-    return y, n_nodes[:, -1].copy(), energy
 
 
 def _piece_solve_ivp(
@@ -444,6 +342,251 @@ def _check_state(y: list[float], n: NDArray, t: float, options: SimulationOption
     if problem:
         raise SimulationError(f"simulation diverged at t = {t:.4f} s: {problem}; "
                               f"state {_state_text(y, n)}")
+
+
+@dataclass(frozen=True, eq=False)
+class _Run:
+    """What both loops need: the models, the time grid and the plant in each epoch."""
+
+    vehicle: Vehicle
+    model: VehicleModel
+    allocator: Allocator
+    estimator: HealthEstimator
+    gains: ControllerGains
+    options: SimulationOptions
+    t_grid: NDArray
+    eta_ref: NDArray
+    h: float
+    epoch_starts: list[float]
+    plants: list[_Plant]
+    current: NDArray
+    V_max: NDArray
+    progress: Callable[[float], None] | None
+
+    def plant_at(self, t: float) -> _Plant:
+        return self.plants[int(np.searchsorted(self.epoch_starts, t, side="right")) - 1]
+
+    def empty_record(self) -> dict[str, NDArray]:
+        K, m = len(self.t_grid) - 1, self.vehicle.n_thrusters
+        shapes = {"eta": 6, "nu": 6, "n": m, "voltage": m, "armature_current": m,
+                  "thrust": m, "thrust_command": m, "tau_demand": 6, "tau_allocated": 6,
+                  "tau_delivered": 6, "allocation_residual": 6, "effectiveness_estimate": m,
+                  "thrust_scale": m}
+        rec = {k: np.empty((K + 1, w)) for k, w in shapes.items()}
+        rec["saturated"] = np.empty((K + 1, m), dtype=bool)
+        rec["energy"] = np.empty(K + 1)
+        rec["solve_time"] = np.empty(K + 1)
+        return rec
+
+
+def _loop_reference(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArray]:
+    """The closed loop in Python with ``solve_ivp`` on every piece (the reference)."""
+    t_grid, options, m = run.t_grid, run.options, run.vehicle.n_thrusters
+    K = len(t_grid) - 1
+    B = run.model.B
+    change_times = run.epoch_starts[1:]
+    rec = run.empty_record()
+    statuses: list[str] = []
+    V_prev = np.zeros(m)
+    T_cmd_prev = np.zeros(m)
+    energy = 0.0
+    report_every = max(1, K // 200)
+    last_reported = float(t_grid[0])
+    for k in range(K + 1):
+        t = float(t_grid[k])
+        plant = run.plant_at(t)
+        # 1. health estimate from what the electronics measure
+        meas = ThrusterMeasurement(t=t, n=n.copy(), V=V_prev, current=plant.current(n, V_prev),
+                                   thrust_command=T_cmd_prev)
+        health = run.estimator.update(t, meas)
+        # 2-4. guidance, control, allocation, saturation
+        eta = np.array(y[:6])
+        nu = np.array(y[6:])
+        tau_d = control_law(eta, nu, run.eta_ref[k], run.gains)
+        alloc = run.allocator.allocate(tau_d, health)
+        V = np.clip(alloc.voltage, -run.V_max, run.V_max)
+        T_now = plant.thrust(n)
+        rec["eta"][k] = eta
+        rec["nu"][k] = nu
+        rec["n"][k] = n
+        rec["voltage"][k] = V
+        rec["armature_current"][k] = plant.current(n, V)
+        rec["thrust"][k] = T_now
+        rec["thrust_command"][k] = alloc.thrust
+        rec["tau_demand"][k] = tau_d
+        rec["tau_allocated"][k] = alloc.tau_achieved
+        rec["tau_delivered"][k] = B @ T_now
+        rec["allocation_residual"][k] = alloc.residual
+        rec["saturated"][k] = alloc.saturated
+        rec["effectiveness_estimate"][k] = health.effectiveness
+        rec["thrust_scale"][k] = plant.condition.thrust_scale
+        rec["energy"][k] = energy
+        rec["solve_time"][k] = alloc.solve_time_s
+        statuses.append(alloc.status)
+        if k == K:
+            break
+        # Plant over [t_k, t_k+1], split at fault times.
+        t_next = float(t_grid[k + 1])
+        cuts = [t] + [tc for tc in change_times if t < tc < t_next] + [t_next]
+        y_start, n_start = y, n
+        try:
+            for t_a, t_b in zip(cuts[:-1], cuts[1:], strict=True):
+                pl = run.plant_at(t_a)
+                if pl.any_jammed:
+                    n = np.where(pl.jammed, 0.0, n)  # a jam stops the rotor at once
+                y, n, de = _piece_solve_ivp(run.model, run.current, pl, B, y, n, V, t_a, t_b,
+                                            options)
+                energy += de
+        except (ValueError, OverflowError, ZeroDivisionError, FloatingPointError) as exc:
+            if isinstance(exc, ParameterError | InputError):
+                raise
+            raise SimulationError(
+                f"simulation diverged between t = {t:.4f} s and {t_next:.4f} s "
+                f"({type(exc).__name__}: {exc}); state at {t:.4f} s: "
+                f"{_state_text(y_start, n_start)}") from exc
+        _check_state(y, n, t_next, options)
+        T_cmd_prev = alloc.thrust
+        V_prev = V
+        if run.progress is not None and (k + 1) % report_every == 0:
+            run.progress(t_next - last_reported)
+            last_reported = t_next
+    if run.progress is not None and t_grid[-1] > last_reported:
+        run.progress(float(t_grid[-1]) - last_reported)
+    return rec, np.array(statuses)
+
+
+def _plant_row(plant: _Plant) -> NDArray:
+    return kernel.plant_row(a=plant.a, b=plant.b, c=plant.c, jammed=plant.jammed,
+                            thrust_gain=plant.thrust_gain, Km2pi=plant.Km2pi, Ra=plant.Ra,
+                            thrust_scale=plant.condition.thrust_scale)
+
+
+def _loop_compiled(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArray]:
+    """The closed loop in compiled code (:mod:`auvctl.simulation_kernel`).
+
+    The plant, the paper's controller and the log always run compiled. A linear allocator
+    (:meth:`~auvctl.allocation.Allocator.linear_form`) with the oracle's health estimate
+    runs compiled too, one call per stretch of constant estimate (cut about 200 times for
+    the progress report); any other allocator or estimator is called from Python once per
+    control instant, between compiled control intervals. Only the thrusts and voltages are
+    taken from the allocation in the loop; the achieved force, residual, saturation flags
+    and status are computed afterwards, per health state, for the whole run at once.
+    """
+    vehicle, model, t_grid, options = run.vehicle, run.model, run.t_grid, run.options
+    m = vehicle.n_thrusters
+    K = len(t_grid) - 1
+    v = vehicle
+    vp = kernel.vehicle_vector(model.M, model.M_inv, v.linear_damping, v.quadratic_damping,
+                               v.weight, v.buoyancy, v.r_G, v.r_B, run.current)
+    Bm = np.ascontiguousarray(model.B, dtype=float)
+    plant = np.ascontiguousarray(np.stack([_plant_row(p) for p in run.plants]))
+    starts = np.asarray(run.epoch_starts, dtype=float)
+    g = run.gains
+    gains = np.array([g.k_rho, g.k_theta, g.k_v, g.k_w, g.v_max, g.w_max])
+    limits = np.array([options.max_speed, options.max_rate, options.max_pitch])
+    eta_ref = np.ascontiguousarray(run.eta_ref, dtype=float)
+    t_grid = np.ascontiguousarray(t_grid, dtype=float)
+    cols = kernel.log_columns(m)
+    log = np.zeros((K + 1, max(c.stop for c in cols.values())))
+    state = np.zeros(12 + m + 2)
+    state[:12] = y
+    state[12:12 + m] = n
+    V_max = np.ascontiguousarray(run.V_max, dtype=float)
+    no_gain, no_data, zeros = np.zeros((m, 6)), np.zeros((kernel.ALLOC_FIELDS, m)), np.zeros(m)
+    flags = kernel.FLAG_PAPER_CONTROLLER
+
+    def advance(k0: int, k1: int, fl: int, V: NDArray, T: NDArray, G: NDArray,
+                data: NDArray) -> None:
+        code = kernel.run_intervals(k0, k1, fl, state, V, T, G, data, t_grid, eta_ref, gains,
+                                    run.h, options.substeps, starts, plant, Bm, vp, limits,
+                                    log)
+        if code:
+            t_bad = float(state[-1])
+            _check_state(state[:12].tolist(), state[12:12 + m], t_bad, options)
+            raise SimulationError(f"simulation diverged at t = {t_bad:.4f} s; state "
+                                  f"{_state_text(state[:12], state[12:12 + m])}")
+
+    advance(0, 0, flags | kernel.FLAG_START, zeros, zeros, no_gain, no_data)
+    report_every = max(1, K // 200)
+    reported = [float(t_grid[0])]
+
+    def report(k_next: int) -> None:
+        if run.progress is not None:
+            t = float(t_grid[min(k_next, K)])
+            run.progress(t - reported[0])
+            reported[0] = t
+
+    solve_time = np.full(K + 1, np.nan)
+    preset: dict[int, str] = {}
+    spans: list[tuple[int, int, AllocationSetup]] = []  # rows [a, b) allocated with a setup
+    form = (run.allocator.linear_form() if isinstance(run.estimator, OracleHealthEstimator)
+            else None)
+    if form is not None:
+        fl = flags | (kernel.FLAG_ALLOCATE_SCALE if form[1] else kernel.FLAG_ALLOCATE_CLIP)
+        cuts = {0, K + 1} | set(range(report_every, K + 1, report_every))
+        cuts |= {int(np.searchsorted(t_grid, tc, side="left"))
+                 for tc in run.estimator.change_times() if t_grid[0] < tc <= t_grid[-1]}
+        edges = sorted(cuts)
+        for k0, k1 in zip(edges[:-1], edges[1:], strict=True):
+            health = run.estimator.update(float(t_grid[k0]), None)
+            setup = run.allocator.setup(health)
+            G, _ = run.allocator.linear_form(health)
+            inv_e_Tnn, k1_, k2_, V_cap = setup.voltage_map()
+            data = kernel.allocation_data(lb=setup.lb, ub=setup.ub, inv_e_Tnn=inv_e_Tnn,
+                                          k1=k1_, k2=k2_, V_cap=V_cap, V_max=V_max)
+            advance(k0, k1, fl, zeros, zeros, np.ascontiguousarray(G, dtype=float), data)
+            spans.append((k0, k1, setup))
+            if k1 % report_every == 0 or k1 == K + 1:
+                report(k1)
+    else:
+        c_n, c_meas = cols["n"], cols["measured_current"]
+        oracle = isinstance(run.estimator, OracleHealthEstimator)
+        V_prev, T_prev = zeros, zeros
+        setups: list[AllocationSetup] = []
+        for k in range(K + 1):
+            t = float(t_grid[k])
+            meas = None if oracle else ThrusterMeasurement(
+                t=t, n=log[k, c_n].copy(), V=V_prev, current=log[k, c_meas].copy(),
+                thrust_command=T_prev)
+            health = run.estimator.update(t, meas)
+            alloc = run.allocator.allocate(log[k, cols["tau_demand"]], health)
+            V = np.minimum(np.maximum(alloc.voltage, -V_max), V_max)
+            T = alloc.thrust
+            solve_time[k] = alloc.solve_time_s
+            if alloc.preset_status is not None:
+                preset[k] = alloc.preset_status
+            setups.append(alloc.setup)
+            advance(k, k + 1, flags, V, T, no_gain, no_data)
+            V_prev, T_prev = V, T
+            if (k + 1) % report_every == 0:
+                report(k + 1)
+        start = 0
+        for k in range(1, K + 2):
+            if k == K + 1 or setups[k] is not setups[start]:
+                spans.append((start, k, setups[start]))
+                start = k
+    if run.progress is not None and reported[0] < t_grid[-1]:
+        report(K)
+
+    rec = {name: np.ascontiguousarray(log[:, cols[name]]) for name in (
+        "eta", "nu", "n", "voltage", "armature_current", "thrust", "thrust_command",
+        "tau_demand", "tau_delivered", "thrust_scale")}
+    rec["energy"] = np.ascontiguousarray(log[:, cols["energy"]][:, 0])
+    rec["solve_time"] = solve_time
+    rec["tau_allocated"] = rec["thrust_command"] @ Bm.T
+    rec["allocation_residual"] = rec["tau_allocated"] - rec["tau_demand"]
+    rec["saturated"] = np.empty((K + 1, m), dtype=bool)
+    rec["effectiveness_estimate"] = np.empty((K + 1, m))
+    statuses = np.empty(K + 1, dtype="<U10")
+    for k0, k1, setup in spans:
+        rows = slice(k0, k1)
+        rec["saturated"][rows] = setup.at_bound(rec["thrust_command"][rows])
+        rec["effectiveness_estimate"][rows] = setup.health.effectiveness
+        statuses[rows] = setup.statuses(rec["tau_demand"][rows],
+                                        rec["allocation_residual"][rows])
+    for k, st in preset.items():
+        statuses[k] = st
+    return rec, statuses
 
 
 def simulate(
@@ -556,8 +699,6 @@ def simulate(
     n = initial(n0, np.zeros(m), m, "n [rps]")
 
     model = VehicleModel(vehicle)
-    B = model.B
-    f = _vehicle_rhs_scalar(model, current)
     V_max = np.broadcast_to(np.asarray(vehicle.thruster_params.V_max, float), (m,))
 
     # Epochs of constant true condition, and the plant for each.
@@ -568,95 +709,20 @@ def simulate(
     def plant_at(t: float) -> _Plant:
         return plants[int(np.searchsorted(epoch_starts, t, side="right")) - 1]
 
-    # Storage.
-    rec = {
-        "eta": np.empty((K + 1, 6)), "nu": np.empty((K + 1, 6)), "n": np.empty((K + 1, m)),
-        "voltage": np.empty((K + 1, m)), "armature_current": np.empty((K + 1, m)),
-        "thrust": np.empty((K + 1, m)), "thrust_command": np.empty((K + 1, m)),
-        "tau_demand": np.empty((K + 1, 6)), "tau_allocated": np.empty((K + 1, 6)),
-        "tau_delivered": np.empty((K + 1, 6)), "allocation_residual": np.empty((K + 1, 6)),
-        "saturated": np.empty((K + 1, m), dtype=bool),
-        "effectiveness_estimate": np.empty((K + 1, m)), "thrust_scale": np.empty((K + 1, m)),
-        "energy": np.empty(K + 1), "solve_time": np.empty(K + 1),
-    }
-    statuses: list[str] = []
-
     y = [*eta.tolist(), *nu.tolist()]
     _check_state(y, n, t0, options)
     plant = plant_at(t0)
     if plant.any_jammed:
         n = np.where(plant.jammed, 0.0, n)
-    V_prev = np.zeros(m)
-    T_cmd_prev = np.zeros(m)
-    health = estimator.reset(vehicle, t0)
-    energy = 0.0
-    report_every = max(1, K // 200)
-    last_reported = t0
-
-    for k in range(K + 1):
-        t = float(t_grid[k])
-        plant = plant_at(t)
-        # 1. health estimate from what the electronics measure
-        meas = ThrusterMeasurement(t=t, n=n.copy(), V=V_prev, current=plant.current(n, V_prev),
-                                   thrust_command=T_cmd_prev)
-        health = estimator.update(t, meas)
-        # 2-4. guidance, control, allocation, saturation
-        eta = np.array(y[:6])
-        nu = np.array(y[6:])
-        tau_d = control_law(eta, nu, eta_ref_all[k], gains)
-        alloc = allocator.allocate(tau_d, health)
-        V = np.clip(alloc.voltage, -V_max, V_max)
-        T_now = plant.thrust(n)
-        rec["eta"][k] = eta
-        rec["nu"][k] = nu
-        rec["n"][k] = n
-        rec["voltage"][k] = V
-        rec["armature_current"][k] = plant.current(n, V)
-        rec["thrust"][k] = T_now
-        rec["thrust_command"][k] = alloc.thrust
-        rec["tau_demand"][k] = tau_d
-        rec["tau_allocated"][k] = alloc.tau_achieved
-        rec["tau_delivered"][k] = B @ T_now
-        rec["allocation_residual"][k] = alloc.residual
-        rec["saturated"][k] = alloc.saturated
-        rec["effectiveness_estimate"][k] = health.effectiveness
-        rec["thrust_scale"][k] = plant.condition.thrust_scale
-        rec["energy"][k] = energy
-        rec["solve_time"][k] = alloc.solve_time_s
-        statuses.append(alloc.status)
-        if k == K:
-            break
-        # Plant over [t_k, t_k+1], split at fault times.
-        t_next = float(t_grid[k + 1])
-        cuts = [t] + [tc for tc in change_times if t < tc < t_next] + [t_next]
-        y_start, n_start = y, n
-        try:
-            for t_a, t_b in zip(cuts[:-1], cuts[1:], strict=True):
-                pl = plant_at(t_a)
-                if pl.any_jammed:
-                    n = np.where(pl.jammed, 0.0, n)  # a jam stops the rotor at once
-                if options.integrator == "zoh-exact":
-                    steps = max(1, math.ceil(options.substeps * (t_b - t_a) / h - 1e-9))
-                    y, n, de = _piece_zoh_exact(f, pl, B, y, n, V, t_b - t_a, steps)
-                else:
-                    y, n, de = _piece_solve_ivp(model, current, pl, B, y, n, V, t_a, t_b,
-                                                options)
-                energy += de
-        except (ValueError, OverflowError, ZeroDivisionError, FloatingPointError) as exc:
-            if isinstance(exc, ParameterError | InputError):
-                raise
-            raise SimulationError(
-                f"simulation diverged between t = {t:.4f} s and {t_next:.4f} s "
-                f"({type(exc).__name__}: {exc}); state at {t:.4f} s: "
-                f"{_state_text(y_start, n_start)}") from exc
-        _check_state(y, n, t_next, options)
-        T_cmd_prev = alloc.thrust
-        V_prev = V
-        if progress is not None and (k + 1) % report_every == 0:
-            progress(t_next - last_reported)
-            last_reported = t_next
-    if progress is not None and t_end > last_reported:
-        progress(t_end - last_reported)
+    run = _Run(vehicle=vehicle, model=model, allocator=allocator, estimator=estimator,
+               gains=gains, options=options, t_grid=t_grid, eta_ref=eta_ref_all, h=h,
+               epoch_starts=epoch_starts, plants=plants, current=current, V_max=V_max,
+               progress=progress)
+    estimator.reset(vehicle, t0)
+    if options.integrator == "zoh-exact":
+        rec, statuses = _loop_compiled(run, y, n)
+    else:
+        rec, statuses = _loop_reference(run, y, n)
 
     wall = time.perf_counter() - wall0
     meta: dict[str, Any] = {
@@ -684,5 +750,5 @@ def simulate(
         "wall_time_s": wall,
     }
     meta.update(metadata or {})
-    return SimulationResult(t=t_grid, eta_ref=eta_ref_all, allocation_status=np.array(statuses),
+    return SimulationResult(t=t_grid, eta_ref=eta_ref_all, allocation_status=statuses,
                             metadata=meta, **rec)

@@ -858,7 +858,7 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
     flags : int
         Sum of ``FLAG_*``.
     state : (12 + m + 2,) ndarray
-        ``[eta, nu, n, energy, -]`` at ``t_k0``, advanced in place (the last entry is spare).
+        ``[eta, nu, n, energy, t_diverged]`` at ``t_k0``, advanced in place.
     V_in, T_in : (m,) ndarray
         Voltages [V] and thrust commands [N] for instant ``k0`` when the allocator is
         Python's.
@@ -885,7 +885,7 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
     -------
     int
         ``0``, or ``DIVERGED_*`` when the state after interval ``k`` fails a guard; ``state``
-        then holds it at ``t_k+1`` and the loop stops.
+        then holds it, its last entry the time ``t_k+1``, and the loop stops.
     """
     m = Bm.shape[1]
     K = t_grid.shape[0] - 1
@@ -932,6 +932,7 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
                                           plant, Bm, vp)
         code = _diverged(y, n, limits)
         if code != 0:
+            state[12 + m + 1] = t_next
             return code
         e = _epoch(t_next, epoch_starts)
         _log_state(log, k + 1, y, n, V, state[12 + m], plant, e, Bm, m)

@@ -16,6 +16,7 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
+from auvctl import simulation_kernel
 from auvctl.allocation import make_allocator
 from auvctl.exceptions import ParameterError, SimulationError
 from auvctl.faults import (
@@ -30,7 +31,6 @@ from auvctl.guidance import PAPER_WAYPOINTS, WaypointPath
 from auvctl.results import SIGNALS, SimulationResult
 from auvctl.simulation import (
     SimulationOptions,
-    _vehicle_rhs_scalar,
     rotor_speed_zoh,
     simulate,
 )
@@ -110,8 +110,23 @@ def test_rotor_closed_form_on_the_paper_thruster(paper_vehicle):
 
 
 # ---------------------------------------------------------------------------------------
-# Scalar vehicle right-hand side
+# Compiled vehicle right-hand side
 # ---------------------------------------------------------------------------------------
+def _vehicle_rhs_scalar(model, current):
+    """``f(x, tau) -> x_dot`` of the compiled loop (auvctl.simulation_kernel.vehicle_rhs)."""
+    v = model.vehicle
+    vp = simulation_kernel.vehicle_vector(model.M, model.M_inv, v.linear_damping,
+                                          v.quadratic_damping, v.weight, v.buoyancy, v.r_G,
+                                          v.r_B, np.asarray(current, float))
+
+    def f(x, tau):
+        out = np.empty(12)
+        simulation_kernel.vehicle_rhs(np.asarray(x, float), np.asarray(tau, float), vp, out)
+        return out
+
+    return f
+
+
 @pytest.mark.parametrize("current", [(0.0, 0.0, 0.0), (0.3, -0.2, 0.05)])
 def test_scalar_vehicle_rhs_equals_the_model(paper_model, current):
     f = _vehicle_rhs_scalar(paper_model, current)

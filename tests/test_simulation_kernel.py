@@ -22,10 +22,37 @@ from auvctl.allocation import make_allocator
 from auvctl.controller import ControllerGains, control_law
 from auvctl.faults import ThrusterCondition
 from auvctl.health import ThrusterHealth
-from auvctl.simulation import _piece_zoh_exact, _Plant, _vehicle_rhs_scalar, rotor_speed_zoh
+from auvctl.simulation import _Plant, rotor_speed_zoh
 from auvctl.vehicle import VehicleModel
 
 RTOL = ATOL = 1e-12  # see the module docstring
+
+
+def _python_piece(model, current, pl, y, n0, V, dt, steps):
+    """The plant over one piece in numpy, as the Python loop computed it before the kernel:
+    exact rotors at the RK4 stage times (rotor_speed_zoh), RK4 on VehicleModel.rhs with the
+    thrust of each stage time, Simpson's rule for the energy."""
+    h = dt / steps
+    nodes = np.arange(2 * steps + 1) * (0.5 * h)
+    n_nodes = rotor_speed_zoh(n0, V, nodes, pl.a, pl.b, pl.c)
+    n_nodes[pl.jammed] = 0.0
+    taus = (model.B @ pl.thrust(n_nodes)).T
+    P = np.sum(V[:, None] * (V[:, None] - pl.Km2pi[:, None] * n_nodes) / pl.Ra[:, None], axis=0)
+    energy = float(h / 6.0 * np.sum(P[0:-1:2] + 4.0 * P[1::2] + P[2::2]))
+    cur = current if any(current) else None
+
+    def f(x, tau):
+        return model.rhs(0.0, x, tau, cur)
+
+    y = np.array(y, dtype=float)
+    for j in range(steps):
+        t0, tm, t1 = taus[2 * j], taus[2 * j + 1], taus[2 * j + 2]
+        k1 = f(y, t0)
+        k2 = f(y + 0.5 * h * k1, tm)
+        k3 = f(y + 0.5 * h * k2, tm)
+        k4 = f(y + h * k3, t1)
+        y = y + h / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
+    return y, n_nodes[:, -1].copy(), energy
 
 
 def _vp(model: VehicleModel, current=(0.0, 0.0, 0.0)) -> np.ndarray:
@@ -84,8 +111,7 @@ def test_rotor_speed_at_rest_without_voltage_stays_zero():
 # Vehicle right-hand side
 # ---------------------------------------------------------------------------------------
 @pytest.mark.parametrize("current", [(0.0, 0.0, 0.0), (0.3, -0.2, 0.05)])
-def test_vehicle_rhs_equals_the_scalar_python_rhs_and_the_model(paper_model, current):
-    f = _vehicle_rhs_scalar(paper_model, current)
+def test_vehicle_rhs_equals_the_model(paper_model, current):
     vp = _vp(paper_model, current)
     cur = None if not any(current) else current
     rng = np.random.default_rng(3)
@@ -95,7 +121,6 @@ def test_vehicle_rhs_equals_the_scalar_python_rhs_and_the_model(paper_model, cur
                             rng.normal(size=6) * 0.5])
         tau = rng.normal(size=6) * 100
         kern.vehicle_rhs(x, tau, vp, out)
-        assert_allclose(out, f(x.tolist(), tau.tolist()), rtol=RTOL, atol=ATOL)
         assert_allclose(out, paper_model.rhs(0.0, x, tau, cur), rtol=RTOL, atol=ATOL)
 
 
@@ -177,7 +202,6 @@ def test_linear_allocation_equals_the_allocator(paper_vehicle, method, key, scal
 @pytest.mark.parametrize("steps", [1, 2, 5])
 def test_piece_equals_the_python_piece(paper_vehicle, paper_model, cond, steps):
     pl = _Plant(paper_vehicle, _conditions(6)[cond])
-    f = _vehicle_rhs_scalar(paper_model, (0.1, -0.05, 0.0))
     vp = _vp(paper_model, (0.1, -0.05, 0.0))
     plant = _plant_row(pl)[None]
     Bm = np.ascontiguousarray(paper_model.B)
@@ -187,8 +211,8 @@ def test_piece_equals_the_python_piece(paper_vehicle, paper_model, cond, steps):
                              rng.normal(size=6) * 0.2])
         n0 = np.where(pl.jammed, 0.0, rng.uniform(-15, 15, 6))
         V = rng.uniform(-24, 24, 6)  # reverses some rotors inside the piece
-        y_ref, n_ref, e_ref = _piece_zoh_exact(f, pl, paper_model.B, y0.tolist(), n0, V, 0.1,
-                                               steps)
+        y_ref, n_ref, e_ref = _python_piece(paper_model, (0.1, -0.05, 0.0), pl, y0, n0, V,
+                                            0.1, steps)
         y, n = y0.copy(), n0.copy()
         energy = kern.advance_piece(y, n, V, 0.1, steps, plant, 0, Bm, vp)
         assert_allclose(y, y_ref, rtol=RTOL, atol=ATOL)
@@ -205,22 +229,21 @@ def test_interval_splits_at_plant_changes_like_the_python_loop(paper_vehicle, pa
               _Plant(paper_vehicle, conds["mixed"])]
     starts = np.array([0.0, 0.023, 0.061])
     table = np.stack([_plant_row(p) for p in plants])
-    f = _vehicle_rhs_scalar(paper_model, (0.0, 0.0, 0.0))
     vp = _vp(paper_model)
     Bm = np.ascontiguousarray(paper_model.B)
     y0 = np.array([0.1, -0.2, 0.3, 0.01, -0.02, 0.5, 0.2, 0.05, -0.05, 0.01, 0.02, -0.03])
     n0 = np.array([10.0, -8.0, 5.0, 12.0, -3.0, 0.0])
     V = np.array([-24.0, 24.0, 10.0, -5.0, 24.0, -24.0])
     h, substeps = 0.1, 2
-    # Python: the loop of auvctl.simulation.simulate, piece by piece.
-    y_ref, n_ref, e_ref = y0.tolist(), n0.copy(), 0.0
+    # Python: the loop auvctl.simulation.simulate ran before the kernel, piece by piece.
+    y_ref, n_ref, e_ref = y0.copy(), n0.copy(), 0.0
     cuts = [0.0, 0.023, 0.061, 0.1]
     for i, (t_a, t_b) in enumerate(zip(cuts[:-1], cuts[1:], strict=True)):
         pl = plants[i]
         n_ref = np.where(pl.jammed, 0.0, n_ref)
         steps = max(1, math.ceil(substeps * (t_b - t_a) / h - 1e-9))
-        y_ref, n_ref, de = _piece_zoh_exact(f, pl, paper_model.B, y_ref, n_ref, V, t_b - t_a,
-                                            steps)
+        y_ref, n_ref, de = _python_piece(paper_model, (0.0, 0.0, 0.0), pl, y_ref, n_ref, V,
+                                         t_b - t_a, steps)
         e_ref += de
     y, n = y0.copy(), n0.copy()
     energy = kern.advance_interval(y, n, V, 0.0, 0.1, h, substeps, starts, table, Bm, vp)
@@ -248,3 +271,70 @@ def test_rotor_rk4_equals_the_python_rk4_step():
         kern.rotor_rk4(n0, V, a, b, c, dt, 0.0025, jammed, out)
         assert_allclose(out, ref, rtol=RTOL, atol=ATOL)
         assert out[2] == 0.0
+
+
+# ---------------------------------------------------------------------------------------
+# The loop: compiled allocation against the allocator called from Python
+# ---------------------------------------------------------------------------------------
+class _PassThrough:
+    """The oracle's estimate, but not recognisable as the oracle: the loop then calls the
+    allocator from Python at every control instant."""
+
+    def __init__(self, schedule):
+        from auvctl.faults import OracleHealthEstimator
+
+        self.inner = OracleHealthEstimator(schedule)
+        self.measurements = 0
+
+    def reset(self, vehicle, t0):
+        return self.inner.reset(vehicle, t0)
+
+    def update(self, t, measurement):
+        self.measurements += measurement is not None
+        return self.inner.update(t, measurement)
+
+
+@pytest.mark.parametrize("method", ["pinv", "pinv-scaled", "closed-form"])
+def test_compiled_allocation_gives_the_run_of_the_python_allocation(paper_vehicle, method):
+    from auvctl.faults import FaultSchedule, ThrusterFault
+    from auvctl.guidance import WaypointPath
+    from auvctl.simulation import simulate
+
+    # The short aggressive mission of tests/test_simulation.py: thrusters saturate and
+    # reverse, faults fall inside control intervals, one detected 0.42 s late.
+    path = WaypointPath([[0, 0, 0], [0, 0, 1], [-1, 0, 1], [0, 1, 1]], speed=0.3)
+    faults = FaultSchedule((ThrusterFault(3, 3.03), ThrusterFault(0, 7.57, detection_delay=0.42)))
+    alloc = make_allocator(method, paper_vehicle)
+    fast = simulate(paper_vehicle, path, alloc, duration=12.0, faults=faults)
+    est = _PassThrough(faults)
+    slow = simulate(paper_vehicle, path, alloc, duration=12.0, faults=faults,
+                    health_estimator=est)
+    assert est.measurements == len(slow.t)  # the Python path measured every instant
+    for name in ("eta", "nu", "n", "voltage", "thrust_command", "tau_allocated",
+                 "allocation_residual", "energy", "effectiveness_estimate"):
+        assert_allclose(getattr(fast, name), getattr(slow, name), rtol=RTOL, atol=ATOL,
+                        err_msg=name)
+    assert np.array_equal(fast.saturated, slow.saturated)
+    assert np.array_equal(fast.allocation_status, slow.allocation_status)
+    assert {"ok", "saturated"} <= set(fast.allocation_status.tolist())
+    # Only the Python path times each allocation.
+    assert np.all(np.isnan(fast.solve_time)) and np.all(slow.solve_time > 0)
+
+
+def test_batch_statuses_equal_the_classification(paper_vehicle):
+    # Demands from small to far beyond the bounds, for full rank (healthy), rank 5 with a
+    # lost roll row (the paper's vehicle always), and two failed horizontal thrusters.
+    alloc = make_allocator("pinv", paper_vehicle)
+    rng = np.random.default_rng(11)
+    taus = rng.normal(size=(300, 6)) * np.geomspace(1, 1000, 300)[:, None]
+    taus[::3, 3] = 0.0  # no roll demand: these can be "ok" or "saturated"
+    seen = set()
+    for health in _health_states(paper_vehicle):
+        s = alloc.setup(health)
+        res = alloc.allocate_batch(taus, health)
+        got = s.statuses(taus, res.residual)
+        ref = [s.classify(t, r, sat)[0] for t, r, sat in zip(taus, res.residual, res.saturated,
+                                                             strict=True)]
+        assert got.tolist() == ref
+        seen |= set(ref)
+    assert seen == {"ok", "saturated", "dof_lost"}

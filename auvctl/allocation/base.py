@@ -131,7 +131,8 @@ class AllocationResult:
     """
 
     __slots__ = ("thrust", "tau", "method", "solve_time_s", "solver_status", "setup",
-                 "_status", "_message", "_voltage", "_tau_achieved", "_residual", "_saturated")
+                 "_status", "_preset", "_message", "_voltage", "_tau_achieved", "_residual",
+                 "_saturated")
 
     def __init__(
         self, thrust: NDArray[np.float64], tau: NDArray[np.float64], method: str,
@@ -145,6 +146,7 @@ class AllocationResult:
         self.solver_status = solver_status
         self.setup = setup
         self._status = status
+        self._preset = status
         self._message = message
         self._voltage: NDArray[np.float64] | None = None
         self._tau_achieved: NDArray[np.float64] | None = None
@@ -178,6 +180,13 @@ class AllocationResult:
         if self._saturated is None:
             self._saturated = self.setup.at_bound(self.thrust)
         return self._saturated
+
+    @property
+    def preset_status(self) -> str | None:
+        """The status the method itself set (``"fallback"``, ``"inaccurate"``), or None when
+        it is left to the classification of the residual (:meth:`AllocationSetup.statuses`).
+        """
+        return self._preset
 
     @property
     def status(self) -> str:
@@ -350,6 +359,41 @@ class AllocationSetup:
         a = np.sqrt(abs(x))  # |n| [rps]
         V = np.copysign(a * (self._k1 + self._k2 * a), x)
         return np.minimum(np.maximum(V, -self._V_cap), self._V_cap)
+
+    def voltage_map(self) -> tuple[NDArray[np.float64], ...]:
+        """Coefficients of :meth:`voltage`, for code that evaluates it elsewhere (the compiled
+        closed loop of :mod:`auvctl.simulation_kernel`).
+
+        Returns
+        -------
+        inv_e_Tnn, k1, k2, V_cap : (m,) ndarray
+            ``V = clip(sign(x) sqrt|x| (k1 + k2 sqrt|x|), +-V_cap)`` with ``x = T inv_e_Tnn``:
+            ``1 / (e Tnn)`` (0 for a failed thruster), ``2 pi Km`` [V/rps],
+            ``Ra Qnn / Km`` [V/rps^2] and the drive's voltage cap [V] (0 if failed).
+        """
+        return self._inv_e_Tnn, self._k1, self._k2, self._V_cap
+
+    def statuses(self, taus: NDArray[np.float64],
+                 residuals: NDArray[np.float64]) -> NDArray[np.str_]:
+        """The status :meth:`classify` gives, for ``N`` allocations at once (no messages).
+
+        Parameters
+        ----------
+        taus, residuals : (N, 6) ndarray
+            Demands and ``B T - tau`` [N, N m].
+
+        Returns
+        -------
+        (N,) ndarray of str
+            ``"dof_lost"``, ``"saturated"`` or ``"ok"``, decided as in :meth:`classify`.
+        """
+        scale = 1.0 + np.max(np.abs(taus), axis=1)
+        out = np.where(np.max(np.abs(residuals), axis=1) > MET_TOL * scale, "saturated", "ok")
+        if self.rank < 6:
+            away = taus @ self.left_null
+            lost = np.sum(away * away, axis=1) > (RANGE_TOL * scale) ** 2
+            out = np.where(lost, "dof_lost", out)
+        return out.astype("<U9")
 
     def at_bound(self, thrust: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Working thrusters whose ``thrust`` [N] ((m,) or (N, m)) is at a bound."""
@@ -527,6 +571,23 @@ class Allocator(ABC):
                 self._cache.popitem(last=False)
         self._last_health, self._last_setup = health, s
         return s
+
+    def linear_form(self, health: ThrusterHealth | None = None
+                    ) -> tuple[NDArray[np.float64], bool] | None:
+        """The allocation as a gain, where the method is one: ``T = G tau`` before the bounds.
+
+        A method whose thrusts are a fixed linear map of the demand for each health state
+        (the pseudo-inverse and the closed forms) returns ``(G, scale)``: the ``(m, 6)`` gain
+        and whether the thrusts are scaled uniformly to the bounds (else each is clipped);
+        :meth:`allocate` is then ``clip(G tau)`` (or the scaled form) to ``[lb, ub]``. The
+        closed-loop simulator runs such methods in compiled code. Others return None.
+
+        Parameters
+        ----------
+        health : ThrusterHealth, optional
+            Health state; healthy if omitted.
+        """
+        return None
 
     def _prepare(self, s: AllocationSetup) -> None:  # noqa: B027 - optional hook
         """Fill ``s.data`` with method-specific data for this health state."""

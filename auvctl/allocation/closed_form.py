@@ -318,6 +318,18 @@ class ClosedFormAllocator(Allocator):
         """
         return self.setup(health).data["case"]
 
+    def linear_form(self, health: ThrusterHealth | None = None
+                    ) -> tuple[NDArray[np.float64], bool]:
+        """``(K, False)``: the closed-form gain of the health state's fault case, clipped
+        (see :meth:`Allocator.linear_form`).
+
+        Parameters
+        ----------
+        health : ThrusterHealth, optional
+            Health state; healthy if omitted.
+        """
+        return self.setup(health).data["K"], False
+
     def _solve(self, tau: NDArray[np.float64], s: AllocationSetup
                ) -> tuple[NDArray[np.float64], None, str, str]:
         return s.data["K"] @ tau, None, "", ""

@@ -142,6 +142,18 @@ class PseudoInverseAllocator(Allocator):
 
         return self.setup(health).data["P"] @ _check_tau(tau)
 
+    def linear_form(self, health: ThrusterHealth | None = None
+                    ) -> tuple[NDArray[np.float64], bool]:
+        """``(P, scale)``: the weighted pseudo-inverse of the working thrusters and whether
+        the saturation rule scales (see :meth:`Allocator.linear_form`).
+
+        Parameters
+        ----------
+        health : ThrusterHealth, optional
+            Health state; healthy if omitted.
+        """
+        return self.setup(health).data["P"], self.saturation == "scale"
+
     def _solve(self, tau: NDArray[np.float64], s: AllocationSetup
                ) -> tuple[NDArray[np.float64], None, str, str]:
         T = s.data["P"] @ tau
