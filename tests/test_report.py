@@ -46,9 +46,57 @@ class _PageParser(HTMLParser):
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
+def report_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
-    return build_report(out, quick=True)
+    steps = []
+    outcome = build_report(out, quick=True, on_step=lambda key, msg: steps.append((key, msg)))
+    return outcome, steps
+
+
+@pytest.fixture(scope="module")
+def report(report_run):
+    return report_run[0]
+
+
+def test_progress_names_each_study_and_counts_its_work(report_run):
+    _, steps = report_run
+    started = [key for key, msg in steps if msg == "started"]
+    assert started == STUDIES
+    # Every step is reported while its study runs, after that study's "started".
+    for i, (key, msg) in enumerate(steps):
+        last_start = max(j for j in range(i + 1) if steps[j][1] == "started")
+        assert steps[last_start][0] == key, (key, msg)
+    messages = {key: [m for k, m in steps if k == key and m != "started"] for key in STUDIES}
+    assert all(messages[key] for key in STUDIES), messages
+    # The campaigns count their runs up to the total, the paper's cases count the four runs.
+    assert messages["paper_cases"][:4] == [f"run {i}/4: {label}" for i, (label, _, _)
+                                           in enumerate(__import__(
+                                               "auvctl.studies.paper_cases",
+                                               fromlist=["RUNS"]).RUNS, start=1)]
+    hf = [m for m in messages["campaign"] if m.startswith("horizontal-faults:")]
+    total = int(hf[0].split("/")[1].split()[0])
+    assert hf[-1] == f"horizontal-faults: {total}/{total} runs" and len(hf) == total
+
+
+def test_progress_lines_for_a_log_file(monkeypatch):
+    import io
+
+    from auvctl.cli import report as cli_report
+
+    now = [0.0]
+    monkeypatch.setattr(cli_report.time, "perf_counter", lambda: now[0])
+    buf = io.StringIO()
+    lines = cli_report._Lines(["a", "b"], buf)
+    for t, msg in ((0.0, "started"), (1.0, "1/3 runs"), (2.9, "2/3 runs"), (3.1, "3/3 runs")):
+        now[0] = t
+        lines.step("a", msg)
+    now[0] = 3.2
+    lines.done("a")
+    out = buf.getvalue().splitlines()
+    # Start and end always; between them at most one line per LINE_INTERVAL_S (3 s).
+    assert [o.split(": ", 1)[1] for o in out] == ["started", "3/3 runs", "done"]
+    assert out[0] == "report [1/2] a (0 s; 0 s in all): started"
+    assert out[1] == "report [1/2] a (3 s; 3 s in all): 3/3 runs"
 
 
 def test_every_study_runs(report):

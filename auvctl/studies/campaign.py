@@ -9,6 +9,7 @@ kinds with the current-based detector against the oracle (``detector-closed-loop
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -85,7 +86,22 @@ def detector_summary(rows: list[dict]) -> Table:
     return table
 
 
-def run(out: Path, quick: bool = False) -> StudyResult:
+def _runner(progress: Callable[[str], None] | None, name: str, total: int
+            ) -> Callable[[dict], None] | None:
+    """An ``on_row`` callback that reports ``name: done/total runs`` to ``progress``."""
+    if progress is None:
+        return None
+    done = [0]
+
+    def on_row(_row: dict) -> None:
+        done[0] += 1
+        progress(f"{name}: {done[0]}/{total} runs")
+
+    return on_row
+
+
+def run(out: Path, quick: bool = False,
+        progress: Callable[[str], None] | None = None) -> StudyResult:
     """Run the three campaigns into subfolders of ``out`` and summarise them.
 
     Parameters
@@ -94,6 +110,8 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         Folder to write into (exists).
     quick : bool, default False
         Fewer fault times, delays and kinds (about 40 runs instead of 268).
+    progress : callable, optional
+        Called with the campaign and its count of finished runs.
 
     Returns
     -------
@@ -110,7 +128,8 @@ def run(out: Path, quick: bool = False) -> StudyResult:
 
     # 1. Every single and double horizontal fault, pinv against the QP.
     hf = _load("horizontal-faults", quick)
-    r1 = run_campaign(hf, out / hf.name, overwrite=True)
+    r1 = run_campaign(hf, out / hf.name, overwrite=True,
+                      on_row=_runner(progress, hf.name, len(hf)))
     ax = campaign_error_plot(r1.rows, limit=hf.runs[0].success["max_error"])
     save_figure(ax.figure, out / "max_error_by_fault_set")
     allocs = sorted({r["allocator"] for r in r1.rows})
@@ -136,7 +155,8 @@ def run(out: Path, quick: bool = False) -> StudyResult:
 
     # 2. Success rate against the detection delay.
     dd = _load("detection-delay", quick)
-    r2 = run_campaign(dd, out / dd.name, overwrite=True)
+    r2 = run_campaign(dd, out / dd.name, overwrite=True,
+                      on_row=_runner(progress, dd.name, len(dd)))
     save_figure(success_delay_plot(r2.rows), out / "success_vs_delay")
     res.figures.append(FigureOut(
         "success_vs_delay",
@@ -159,7 +179,8 @@ def run(out: Path, quick: bool = False) -> StudyResult:
 
     # 3. The detector in the loop against the oracle.
     dc = _load("detector-closed-loop", quick)
-    r3 = run_campaign(dc, out / dc.name, overwrite=True)
+    r3 = run_campaign(dc, out / dc.name, overwrite=True,
+                      on_row=_runner(progress, dc.name, len(dc)))
     t3 = detector_summary(r3.rows)
     t3.save(out / "detector_closed_loop_summary")
     res.tables.append(TableOut("detector_closed_loop_summary", t3))

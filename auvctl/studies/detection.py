@@ -8,6 +8,7 @@ reconfigures the allocator.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -62,7 +63,8 @@ def _label(kind: str, options: dict) -> str:
     return text
 
 
-def run(out: Path, quick: bool = False) -> StudyResult:
+def run(out: Path, quick: bool = False,
+        progress: Callable[[str], None] | None = None) -> StudyResult:
     """Run the detection study on thruster T1 of the paper's vehicle.
 
     Parameters
@@ -71,6 +73,8 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         Folder to write into (exists).
     quick : bool, default False
         Fewer seeds and thrust levels (about 15 s instead of about a minute).
+    progress : callable, optional
+        Called with the evaluation being run.
 
     Returns
     -------
@@ -126,9 +130,11 @@ def run(out: Path, quick: bool = False) -> StudyResult:
                          "false alarms", "isolated", "median delay [s]", "max delay [s]"],
                         caption=f"{n_seeds} noise seeds each; fault 5 s into the run, "
                                 "window 10 s; 10 % voltage variation at 0.1 Hz.")
+    say = progress or (lambda _message: None)
     for op in ("hover", "cruise"):
         stats[f"{op} ({ops[op]:.1f} N)"] = row = []
-        for kind, opts in KINDS:
+        for i, (kind, opts) in enumerate(KINDS, start=1):
+            say(f"detection delays at {op}: {kind} ({i}/{len(KINDS)}, {n_seeds} seeds)")
             st = evaluate_detector(p, kind, opts, thrust=ops[op], seeds=range(n_seeds),
                                    variation=0.1)
             st = replace(st, kind=_label(kind, opts))
@@ -154,6 +160,7 @@ def run(out: Path, quick: bool = False) -> StudyResult:
                              "detector's model.")
     for op in ("hover", "cruise"):
         for spread in (0.0, 0.03):
+            say(f"false alarms at {op}, parameter spread {spread:g}")
             st = evaluate_detector(p, None, thrust=ops[op], seeds=range(fa_seeds),
                                    variation=0.1, param_spread=spread, t_fault=0.0,
                                    window=fa_len)
@@ -169,6 +176,7 @@ def run(out: Path, quick: bool = False) -> StudyResult:
     losses = {}
     for label, noise in (("noise 0.1 A (design)", (0.1, 0.02)),
                          ("noise 0.3 A, thresholds for it", (0.3, 0.02))):
+        say(f"smallest detectable loss, {label}")
         s_ = DetectorSettings(sigma_current=noise[0])
         losses[label] = [smallest_detectable_loss(p, T, settings=s_, seeds=loss_seeds,
                                                   noise=noise) for T in thrusts]

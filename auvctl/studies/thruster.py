@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,8 @@ __all__ = ["TITLE", "run"]
 TITLE = "Thruster model: triangular and square ±24 V inputs (paper Figs. 4-5)"
 
 
-def run(out: Path, quick: bool = False) -> StudyResult:
+def run(out: Path, quick: bool = False,
+        progress: Callable[[str], None] | None = None) -> StudyResult:
     """Run the paper's thruster tests on thruster T1 of the paper's vehicle.
 
     Parameters
@@ -28,11 +30,15 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         Folder to write into (exists).
     quick : bool, default False
         Unused: the study takes about a second either way.
+    progress : callable, optional
+        Called with the part being run.
 
     Returns
     -------
     StudyResult
     """
+    if progress is not None:
+        progress("the paper's test inputs")
     vehicle = load_vehicle("paper-auv")
     p = vehicle.thruster_params.take(0)
     result = StudyResult(
