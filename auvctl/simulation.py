@@ -33,10 +33,15 @@ Runge-Kutta method with ``substeps`` steps per control interval, the thrust take
 stage time from the exact rotor solution. The step is limited by accuracy only (RK4 is
 stable to ``|lambda h| < 2.8``; the fastest vehicle mode, roll at 5.7 rad/s, gives
 ``lambda h = 0.29`` at the default 0.05 s). Intervals are split at fault times, so a fault in
-mid-interval changes the plant exactly when it happens. The vehicle right-hand side is
-written out in scalar arithmetic (:func:`_vehicle_rhs_scalar`) because a 12-state numpy
-right-hand side spends its time in call overhead; a test checks it against
-:meth:`~auvctl.vehicle.VehicleModel.rhs`.
+mid-interval changes the plant exactly when it happens.
+
+This loop runs as compiled code (:mod:`auvctl.simulation_kernel`, Numba): the rotor
+solution, the vehicle right-hand side, the RK4 steps, thrust, current and energy, the
+paper's controller and the logging; also the allocation when the allocator is a fixed
+linear map per health state (pseudo-inverse, closed forms) and the health estimate is the
+oracle's. Any other allocator or estimator is called from Python once per control instant
+between compiled intervals. Tests check each compiled piece against the model functions to
+1e-12 and the whole loop against ``solve_ivp``.
 
 ``integrator="solve_ivp"`` integrates the full state ``[eta, nu, n]`` (plus the energy) with
 :func:`scipy.integrate.solve_ivp` (DOP853, ``rtol``/``atol`` from the options) over each
