@@ -466,6 +466,12 @@ def _plant_row(plant: _Plant) -> NDArray:
                             thrust_scale=plant.condition.thrust_scale)
 
 
+def _allocation_data(setup: AllocationSetup, V_max: NDArray) -> NDArray:
+    inv_e_Tnn, k1, k2, V_cap = setup.voltage_map()
+    return kernel.allocation_data(lb=setup.lb, ub=setup.ub, inv_e_Tnn=inv_e_Tnn, k1=k1, k2=k2,
+                                  V_cap=V_cap, V_max=V_max)
+
+
 def _loop_compiled(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArray]:
     """The closed loop in compiled code (:mod:`auvctl.simulation_kernel`).
 
@@ -536,33 +542,35 @@ def _loop_compiled(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArray
             health = run.estimator.update(float(t_grid[k0]), None)
             setup = run.allocator.setup(health)
             G, _ = run.allocator.linear_form(health)
-            inv_e_Tnn, k1_, k2_, V_cap = setup.voltage_map()
-            data = kernel.allocation_data(lb=setup.lb, ub=setup.ub, inv_e_Tnn=inv_e_Tnn,
-                                          k1=k1_, k2=k2_, V_cap=V_cap, V_max=V_max)
-            advance(k0, k1, fl, zeros, zeros, np.ascontiguousarray(G, dtype=float), data)
+            advance(k0, k1, fl, zeros, zeros, np.ascontiguousarray(G, dtype=float),
+                    _allocation_data(setup, V_max))
             spans.append((k0, k1, setup))
             if k1 % report_every == 0 or k1 == K + 1:
                 report(k1)
     else:
-        c_n, c_meas = cols["n"], cols["measured_current"]
+        c_n, c_meas, c_V = cols["n"], cols["measured_current"], cols["voltage"]
         oracle = isinstance(run.estimator, OracleHealthEstimator)
-        V_prev, T_prev = zeros, zeros
+        T_prev = zeros
         setups: list[AllocationSetup] = []
+        data_of: dict[int, NDArray] = {}  # voltage map per setup (id -> alloc rows)
+        fl = flags | kernel.FLAG_VOLTAGE_FROM_THRUST
         for k in range(K + 1):
             t = float(t_grid[k])
             meas = None if oracle else ThrusterMeasurement(
-                t=t, n=log[k, c_n].copy(), V=V_prev, current=log[k, c_meas].copy(),
-                thrust_command=T_prev)
+                t=t, n=log[k, c_n].copy(), V=log[k - 1, c_V].copy() if k else zeros,
+                current=log[k, c_meas].copy(), thrust_command=T_prev)
             health = run.estimator.update(t, meas)
             alloc = run.allocator.allocate(log[k, cols["tau_demand"]], health)
-            V = np.minimum(np.maximum(alloc.voltage, -V_max), V_max)
-            T = alloc.thrust
+            setup = alloc.setup
+            data = data_of.get(id(setup))
+            if data is None:
+                data = data_of[id(setup)] = _allocation_data(setup, V_max)
             solve_time[k] = alloc.solve_time_s
             if alloc.preset_status is not None:
                 preset[k] = alloc.preset_status
-            setups.append(alloc.setup)
-            advance(k, k + 1, flags, V, T, no_gain, no_data)
-            V_prev, T_prev = V, T
+            setups.append(setup)
+            T_prev = alloc.thrust
+            advance(k, k + 1, fl, zeros, T_prev, no_gain, data)
             if (k + 1) % report_every == 0:
                 report(k + 1)
         start = 0

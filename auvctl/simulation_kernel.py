@@ -48,6 +48,7 @@ __all__ = [
     "vehicle_rhs",
     "control_law",
     "linear_allocation",
+    "thrust_to_voltage",
     "advance_piece",
     "advance_interval",
     "run_intervals",
@@ -101,6 +102,9 @@ FLAG_ALLOCATE_CLIP = 2
 FLAG_ALLOCATE_SCALE = 4
 #: Write row ``k0`` of the log from the state first (the start of a run).
 FLAG_START = 8
+#: The allocator is Python's, its thrusts in ``T_in``: compute the voltages from them with
+#: ``alloc`` (:func:`thrust_to_voltage`) instead of taking ``V_in``.
+FLAG_VOLTAGE_FROM_THRUST = 16
 
 # -- divergence codes returned by :func:`run_intervals` (0: none) ---------------------------
 DIVERGED_NONFINITE = 1
@@ -601,9 +605,27 @@ def linear_allocation(tau: np.ndarray, G: np.ndarray, alloc: np.ndarray, scale: 
             for i in range(m):
                 thrust[i] = thrust[i] * f
     for i in range(m):
-        T = min(max(thrust[i], alloc[A_LB, i]), alloc[A_UB, i])
-        thrust[i] = T
-        xi = T * alloc[A_INV_E_TNN, i]
+        thrust[i] = min(max(thrust[i], alloc[A_LB, i]), alloc[A_UB, i])
+    thrust_to_voltage(thrust, alloc, voltage)
+
+
+@njit(cache=True)
+def thrust_to_voltage(thrust: np.ndarray, alloc: np.ndarray, voltage: np.ndarray) -> None:
+    """Steady-state voltages that deliver ``thrust``, saturated (see
+    :func:`linear_allocation`; :meth:`auvctl.allocation.AllocationSetup.voltage`, then the
+    supply limit ``V_max``).
+
+    Parameters
+    ----------
+    thrust : (m,) ndarray
+        Delivered thrusts within the bounds [N].
+    alloc : (8, m) ndarray
+        Allocation data (rows ``A_*``) of the health state.
+    voltage : (m,) ndarray
+        Filled with the voltages [V].
+    """
+    for i in range(thrust.shape[0]):
+        xi = thrust[i] * alloc[A_INV_E_TNN, i]
         an = math.sqrt(abs(xi))
         V = math.copysign(an * (alloc[A_K1, i] + alloc[A_K2, i] * an), xi)
         cap = alloc[A_VCAP, i]
@@ -844,8 +866,9 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
     ``k1 = k0`` then only does that). Then, for ``k0 <= k < k1``:
 
     1. with ``FLAG_ALLOCATE_*`` the demand is allocated by :func:`linear_allocation`;
-       otherwise the voltages and thrust commands come from ``V_in`` and ``T_in``
-       (Python's allocator, one instant per call);
+       otherwise the thrust commands come from ``T_in`` (Python's allocator, one instant
+       per call) and the voltages from ``V_in`` or, with ``FLAG_VOLTAGE_FROM_THRUST``, from
+       the thrusts through ``alloc``'s voltage map;
     2. the voltages, currents and thrust commands of row ``k`` are logged;
     3. unless ``k`` is the last instant, the plant advances to ``t_k+1``
        (:func:`advance_interval`), is checked for divergence, and row ``k + 1``'s state
@@ -921,6 +944,8 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
             for i in range(m):
                 V[i] = V_in[i]
                 T[i] = T_in[i]
+            if (flags & FLAG_VOLTAGE_FROM_THRUST) != 0:
+                thrust_to_voltage(T, alloc, V)
         for i in range(m):
             log[k, c_V + i] = V[i]
             log[k, c_cur + i] = (V[i] - plant[e, P_KM2PI, i] * n[i]) / plant[e, P_RA, i]

@@ -278,6 +278,8 @@ def vehicle_part(out: Path, quick: bool = False, vehicle_name: str = "paper-auv"
     rows = []
     cmps = {}
     for key, op in ops.items():
+        if progress is not None:
+            progress(f"small-signal steps at {key}")
         for dof in range(6):
             c = vehicle_step_comparison(vehicle, op, dof, VEHICLE_STEP, windows[key],
                                         n_points=301, model=model)
@@ -375,6 +377,8 @@ def loop_part(out: Path, quick: bool = False, vehicle_name: str = "paper-auv",
     periods = [None, 0.01, 0.05, 0.1, 0.2, 0.5] if quick else \
         [None, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5]
     lags = [0.0, 1.0, 5.0] if quick else [0.0, 1.0, 2.0, 5.0]
+    if progress is not None:
+        progress(f"margins over {len(periods)} periods x {len(lags)} lags")
     sweep = margin_sweep_table(vehicle, periods, lags, None, gains)
     res.tables.append(_table(sweep, out))
     res.figures.append(save(
@@ -408,7 +412,9 @@ def loop_part(out: Path, quick: bool = False, vehicle_name: str = "paper-auv",
     ctrl = [controllability(vehicle, f, model=model) for f in sets]
     res.tables.append(_table(controllability_table(ctrl), out))
     rows = []
-    for f in sets:
+    for i, f in enumerate(sets, start=1):
+        if progress is not None:
+            progress(f"fault set {i}/{len(sets)}: {'+'.join(f) or 'none'}")
         lf = linearize_loop(vehicle, None, gains, f, model=model)
         lam = lf.poles()
         marginal = int(np.sum(np.abs(lam) < 1e-7))
@@ -439,7 +445,9 @@ def loop_part(out: Path, quick: bool = False, vehicle_name: str = "paper-auv",
         steps = steps[1:2] + steps[3:]
     rows = []
     cmp_h, cmp_s = {}, {}
-    for dof, st, name in steps:
+    for i, (dof, st, name) in enumerate(steps, start=1):
+        if progress is not None:
+            progress(f"nonlinear loop steps {i}/{len(steps)}")
         ch = loop_step_comparison(vehicle, dof, st, 15.0, model=model)
         cs = loop_step_comparison(heavy, dof, st, 15.0, op=spin)
         cmp_h[name], cmp_s[name] = ch, cs
