@@ -69,7 +69,8 @@ class ReportOutcome:
 
 def build_report(out: Path, quick: bool = False, studies: list[str] | None = None,
                  progress: Callable[[str], None] | None = None,
-                 on_step: Callable[[str, str], None] | None = None) -> ReportOutcome:
+                 on_step: Callable[[str, str], None] | None = None,
+                 workers: int = 1) -> ReportOutcome:
     """Run the studies and write ``out/index.html``.
 
     Parameters
@@ -86,6 +87,9 @@ def build_report(out: Path, quick: bool = False, studies: list[str] | None = Non
         Called as ``on_step(key, message)`` when a study starts (message ``"started"``) and
         whenever it reports inner progress (e.g. ``"horizontal-faults: 37/100 runs"``); the
         study receives it as its ``progress`` argument.
+    workers : int, default 1
+        Studies run at once, each in its own process (1: one after the other in this
+        process). The page lists them in the order of ``studies`` either way.
 
     Returns
     -------
@@ -97,25 +101,90 @@ def build_report(out: Path, quick: bool = False, studies: list[str] | None = Non
     keys = list(STUDIES if studies is None else studies)
     outcome = ReportOutcome(index=out / "index.html")
     for key in keys:
-        folder = out / key
-        folder.mkdir(exist_ok=True)
-        try:
-            study = load_study(key)
-            if on_step is None:
-                outcome.results.append(study.run(folder, quick=quick))
-            else:
-                on_step(key, "started")
-                outcome.results.append(study.run(
-                    folder, quick=quick,
-                    progress=lambda message, key=key: on_step(key, message)))
-        except Exception as exc:  # a failing study must not lose the others' results
-            outcome.failures[key] = f"{type(exc).__name__}: {exc}"
-            (folder / "error.txt").write_text(traceback.format_exc())
+        (out / key).mkdir(exist_ok=True)
+    done: dict[str, StudyResult] = {}
+
+    def record(key: str, result: StudyResult | None, error: str, tb: str) -> None:
+        if result is not None:
+            done[key] = result
+        else:  # a failing study must not lose the others' results
+            outcome.failures[key] = error
+            (out / key / "error.txt").write_text(tb)
         if progress is not None:
             progress(key)
+
+    if workers <= 1 or len(keys) <= 1:
+        for key in keys:
+            record(key, *_run_study(key, out / key, quick, on_step))
+    else:
+        _run_parallel(keys, out, quick, on_step, workers, record)
+    outcome.results = [done[key] for key in keys if key in done]
     outcome.wall_time_s = time.perf_counter() - start
     write_index(outcome, quick)
     return outcome
+
+
+def _run_study(key: str, folder: Path, quick: bool,
+               on_step: Callable[[str, str], None] | None
+               ) -> tuple[StudyResult | None, str, str]:
+    """Run one study; return ``(result, "", "")`` or ``(None, error, traceback)``."""
+    try:
+        study = load_study(key)
+        if on_step is None:
+            return study.run(folder, quick=quick), "", ""
+        on_step(key, "started")
+        return study.run(folder, quick=quick,
+                         progress=lambda message: on_step(key, message)), "", ""
+    except Exception as exc:  # noqa: BLE001 - reported as the study's failure
+        return None, f"{type(exc).__name__}: {exc}", traceback.format_exc()
+
+
+def _run_parallel(keys: list[str], out: Path, quick: bool,
+                  on_step: Callable[[str, str], None] | None, workers: int,
+                  record: Callable[[str, StudyResult | None, str, str], None]) -> None:
+    """Run the studies over ``workers`` processes; their progress comes back by a queue."""
+    import multiprocessing
+    import queue as queue_module
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    ctx = multiprocessing.get_context("forkserver")
+    with ctx.Manager() as manager:
+        messages = manager.Queue() if on_step is not None else None
+        put = None if messages is None else _Forward(messages)
+
+        def drain() -> None:
+            while messages is not None:
+                try:
+                    key, message = messages.get_nowait()
+                except queue_module.Empty:
+                    return
+                on_step(key, message)  # type: ignore[misc]
+
+        with ProcessPoolExecutor(max_workers=min(workers, len(keys)), mp_context=ctx) as pool:
+            futures = {pool.submit(_run_study, key, out / key, quick, put): key
+                       for key in keys}
+            pending = set(futures)
+            while pending:
+                finished, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
+                drain()
+                for fut in finished:
+                    key = futures[fut]
+                    try:
+                        result = fut.result()
+                    except Exception as exc:  # noqa: BLE001 - the worker process died
+                        result = (None, f"{type(exc).__name__}: {exc}", repr(exc))
+                    record(key, *result)
+            drain()
+
+
+class _Forward:
+    """``on_step`` for a study in another process: puts ``(key, message)`` on a queue."""
+
+    def __init__(self, messages: object) -> None:
+        self.messages = messages
+
+    def __call__(self, key: str, message: str) -> None:
+        self.messages.put((key, message))  # type: ignore[attr-defined]
 
 
 def _figure_html(key: str, fig) -> str:

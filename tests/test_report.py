@@ -156,3 +156,18 @@ def test_a_failing_study_loses_nothing_else(tmp_path, monkeypatch):
     assert "broken: failed" in page and "the solver exploded" in page
     assert "Traceback" in (tmp_path / "broken" / "error.txt").read_text()
     assert (tmp_path / "thruster" / "thruster_square.png").exists()
+
+
+def test_studies_in_parallel_processes_keep_their_order_and_progress(tmp_path):
+    steps = []
+    done = []
+    outcome = build_report(tmp_path, quick=True, studies=["allocation", "thruster"],
+                           progress=done.append, on_step=lambda k, m: steps.append((k, m)),
+                           workers=2)
+    assert not outcome.failures, outcome.failures
+    assert [r.key for r in outcome.results] == ["allocation", "thruster"]  # as asked
+    assert sorted(done) == ["allocation", "thruster"]
+    assert {k for k, m in steps if m == "started"} == {"allocation", "thruster"}
+    assert ("allocation", "fault cases (1/3)") in steps  # inner progress crossed processes
+    assert (tmp_path / "thruster" / "thruster_square.png").exists()
+    assert "allocation" in outcome.index.read_text()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from typing import TextIO
@@ -29,6 +30,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--only", metavar="STUDY", action="append",
                    help="run only this study (repeatable); see --list")
     p.add_argument("--list", action="store_true", help="list the studies and exit")
+    p.add_argument("--workers", type=int, metavar="N", default=None,
+                   help="studies run at once, each in its own process (default: one per "
+                        "CPU; 1 runs them one after the other in this process)")
     p.set_defaults(func=run)
 
 
@@ -40,21 +44,21 @@ class _Lines:
         self.keys = keys
         self.stream = stream
         self.t0 = time.perf_counter()
-        self.study_t0 = self.t0
-        self.last = 0.0
+        self.started: dict[str, float] = {}
+        self.last: dict[str, float] = {}
 
     def _line(self, key: str, text: str) -> None:
         now = time.perf_counter()
         i = self.keys.index(key) + 1 if key in self.keys else 0
-        print(f"report [{i}/{len(self.keys)}] {key} ({now - self.study_t0:.0f} s; "
+        print(f"report [{i}/{len(self.keys)}] {key} ({now - self.started.get(key, now):.0f} s; "
               f"{now - self.t0:.0f} s in all): {text}", file=self.stream, flush=True)
-        self.last = now
+        self.last[key] = now
 
     def step(self, key: str, message: str) -> None:
         if message == "started":
-            self.study_t0 = time.perf_counter()
+            self.started[key] = time.perf_counter()
             self._line(key, "started")
-        elif time.perf_counter() - self.last >= LINE_INTERVAL_S:
+        elif time.perf_counter() - self.last.get(key, 0.0) >= LINE_INTERVAL_S:
             self._line(key, message)
 
     def done(self, key: str) -> None:
@@ -96,11 +100,13 @@ def run(args: argparse.Namespace) -> int:
     unknown = [k for k in keys if k not in STUDIES]
     if unknown:
         raise InputError(f"unknown study {unknown[0]!r}; known: {', '.join(STUDIES)}")
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers: expected at least 1, got {args.workers}")
     out = prepare_out_dir(args.out, ["index.html"], args.overwrite)
     shown = (_Bar if sys.stderr.isatty() else _Lines)(keys, sys.stderr)
     try:
         outcome = build_report(out, quick=args.quick, studies=keys, progress=shown.done,
-                               on_step=shown.step)
+                               on_step=shown.step, workers=args.workers or os.cpu_count() or 1)
     finally:
         shown.close()
     print(f"wrote {outcome.index} ({len(outcome.results)} studies, "
