@@ -45,6 +45,7 @@ from numba import njit
 __all__ = [
     "rotor_speed",
     "rotor_rk4",
+    "rotor_series_rk4",
     "vehicle_rhs",
     "control_law",
     "linear_allocation",
@@ -369,6 +370,58 @@ def rotor_rk4(n: np.ndarray, V: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.
             k4 = aV - bi * y - ci * abs(y) * y
             x = x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         out[i] = 0.0 if jammed[i] else x
+
+
+@njit(cache=True)
+def rotor_series_rk4(V: np.ndarray, dt: float, coef: np.ndarray, jammed: np.ndarray,
+                     t_fault: float, max_step: float, n: np.ndarray,
+                     faulty: np.ndarray) -> None:
+    """Open-loop rotor speeds under sampled voltages, a fault switching the plant once.
+
+    Sample ``k`` holds ``V[k]`` over ``(t_k-1, t_k]`` (``t_k = k dt``); each interval is
+    integrated by :func:`rotor_rk4`, split at ``t_fault`` when it falls inside (to 1e-12 s),
+    with the nominal coefficients before and the faulty ones after.
+
+    Parameters
+    ----------
+    V : (N, m) ndarray
+        Held voltages; row 0 is unused [V].
+    dt : float
+        Sample period [s].
+    coef : (2, 3, m) ndarray
+        ``a, b, c`` of the nominal (0) and faulty (1) condition.
+    jammed : (2, m) bool ndarray
+        Jammed rotors in each condition.
+    t_fault : float
+        Fault time [s]; ``inf`` for none.
+    max_step : float
+        Largest RK4 sub-step [s].
+    n : (N, m) ndarray
+        Row 0 holds the initial speeds [rps]; rows 1.. are filled.
+    faulty : (N,) bool ndarray
+        Filled: whether the plant at the end of interval ``k`` is the faulty one.
+    """
+    N, m = V.shape
+    x = np.empty(m)
+    faulty[0] = False
+    for k in range(1, N):
+        t0 = (k - 1) * dt
+        t1 = k * dt
+        for i in range(m):
+            x[i] = n[k - 1, i]
+        if t0 < t_fault < t1 - 1e-12:
+            rotor_rk4(x, V[k], coef[0, 0], coef[0, 1], coef[0, 2], t_fault - t0, max_step,
+                      jammed[0], x)
+            rotor_rk4(x, V[k], coef[1, 0], coef[1, 1], coef[1, 2], t1 - t_fault, max_step,
+                      jammed[1], x)
+            faulty[k] = True
+        else:
+            c = 1 if t0 >= t_fault - 1e-12 else 0
+            rotor_rk4(x, V[k], coef[c, 0], coef[c, 1], coef[c, 2], t1 - t0, max_step,
+                      jammed[c], x)
+            faulty[k] = c == 1
+        for i in range(m):
+            n[k, i] = x[i]
 
 
 # ---------------------------------------------------------------------------------------
