@@ -90,7 +90,7 @@ A_INV_UB = 2  # 1 / ub (0 for a failed thruster) [1/N]
 A_INV_E_TNN = 3  # 1 / (e Tnn), 0 for a failed thruster [1/(N rps^-2)]
 A_K1 = 4  # 2 pi Km [V/rps]
 A_K2 = 5  # Ra Qnn / Km [V/rps^2]
-A_VCAP = 6  # voltage cap of the thruster's drive, 0 if failed [V]
+A_VLIMIT = 6  # voltage limit of the thruster's drive, 0 if failed [V]
 A_VMAX = 7  # supply voltage limit V_max [V]
 ALLOC_FIELDS = 8
 
@@ -213,7 +213,7 @@ def plant_row(*, a: np.ndarray, b: np.ndarray, c: np.ndarray, jammed: np.ndarray
 
 
 def allocation_data(*, lb: np.ndarray, ub: np.ndarray, inv_e_Tnn: np.ndarray, k1: np.ndarray,
-                    k2: np.ndarray, V_cap: np.ndarray, V_max: np.ndarray) -> np.ndarray:
+                    k2: np.ndarray, V_limit: np.ndarray, V_max: np.ndarray) -> np.ndarray:
     """The ``alloc`` rows of :func:`linear_allocation` for one health state.
 
     Parameters
@@ -224,8 +224,8 @@ def allocation_data(*, lb: np.ndarray, ub: np.ndarray, inv_e_Tnn: np.ndarray, k1
         ``1 / (e Tnn)``, 0 for a failed thruster.
     k1, k2 : (m,) ndarray
         ``2 pi Km`` [V/rps] and ``Ra Qnn / Km`` [V/rps^2] of the steady-state voltage map.
-    V_cap : (m,) ndarray
-        Voltage cap of each drive, 0 for a failed thruster [V].
+    V_limit : (m,) ndarray
+        Voltage limit of each drive, 0 for a failed thruster [V].
     V_max : (m,) ndarray
         Supply limit [V].
 
@@ -237,7 +237,7 @@ def allocation_data(*, lb: np.ndarray, ub: np.ndarray, inv_e_Tnn: np.ndarray, k1
     data[A_LB], data[A_UB] = lb, ub
     data[A_INV_UB] = np.where(ub > 0, 1.0 / np.where(ub > 0, ub, 1.0), 0.0)
     data[A_INV_E_TNN], data[A_K1], data[A_K2] = inv_e_Tnn, k1, k2
-    data[A_VCAP], data[A_VMAX] = V_cap, V_max
+    data[A_VLIMIT], data[A_VMAX] = V_limit, V_max
     return data
 
 
@@ -681,7 +681,7 @@ def thrust_to_voltage(thrust: np.ndarray, alloc: np.ndarray, voltage: np.ndarray
         xi = thrust[i] * alloc[A_INV_E_TNN, i]
         an = math.sqrt(abs(xi))
         V = math.copysign(an * (alloc[A_K1, i] + alloc[A_K2, i] * an), xi)
-        cap = alloc[A_VCAP, i]
+        cap = alloc[A_VLIMIT, i]
         V = min(max(V, -cap), cap)
         vmax = alloc[A_VMAX, i]
         voltage[i] = min(max(V, -vmax), vmax)
@@ -1032,7 +1032,7 @@ def warm_up() -> None:
                       thrust_gain=np.ones(m), Km2pi=np.ones(m), Ra=np.ones(m),
                       thrust_scale=np.ones(m))[None]
     alloc = allocation_data(lb=-np.ones(m), ub=np.ones(m), inv_e_Tnn=np.ones(m),
-                            k1=np.ones(m), k2=np.ones(m), V_cap=np.ones(m), V_max=np.ones(m))
+                            k1=np.ones(m), k2=np.ones(m), V_limit=np.ones(m), V_max=np.ones(m))
     cols = log_columns(m)
     log = np.zeros((K + 1, max(s.stop for s in cols.values())))
     state = np.zeros(12 + m + 2)

@@ -22,7 +22,8 @@ from auvctl.allocation import make_allocator
 from auvctl.controller import ControllerGains, control_law
 from auvctl.faults import ThrusterCondition
 from auvctl.health import ThrusterHealth
-from auvctl.simulation import _Plant, rotor_speed_zoh
+from auvctl.simulation import _Plant
+from auvctl.thruster import TWO_PI, per_thruster, rotor_speed_zoh
 from auvctl.vehicle import VehicleModel
 
 RTOL = ATOL = 1e-12  # see the module docstring
@@ -37,7 +38,7 @@ def _python_piece(model, current, pl, y, n0, V, dt, steps):
     n_nodes = rotor_speed_zoh(n0, V, nodes, pl.a, pl.b, pl.c)
     n_nodes[pl.jammed] = 0.0
     taus = (model.B @ pl.thrust(n_nodes)).T
-    P = np.sum(V[:, None] * (V[:, None] - pl.Km2pi[:, None] * n_nodes) / pl.Ra[:, None], axis=0)
+    P = np.sum(V[:, None] * pl.current(n_nodes, V), axis=0)
     energy = float(h / 6.0 * np.sum(P[0:-1:2] + 4.0 * P[1::2] + P[2::2]))
     cur = current if any(current) else None
 
@@ -63,7 +64,9 @@ def _vp(model: VehicleModel, current=(0.0, 0.0, 0.0)) -> np.ndarray:
 
 def _plant_row(pl: _Plant) -> np.ndarray:
     return kern.plant_row(a=pl.a, b=pl.b, c=pl.c, jammed=pl.jammed, thrust_gain=pl.thrust_gain,
-                          Km2pi=pl.Km2pi, Ra=pl.Ra, thrust_scale=pl.condition.thrust_scale)
+                          Km2pi=TWO_PI * per_thruster(pl.params.Km, pl.a.size),
+                          Ra=per_thruster(pl.params_R.Ra, pl.a.size),
+                          thrust_scale=pl.condition.thrust_scale)
 
 
 def _conditions(m: int) -> dict[str, ThrusterCondition]:
@@ -185,7 +188,7 @@ def test_linear_allocation_equals_the_allocator(paper_vehicle, method, key, scal
     for health in _health_states(paper_vehicle):
         s = alloc.setup(health)
         data = kern.allocation_data(lb=s.lb, ub=s.ub, inv_e_Tnn=s._inv_e_Tnn, k1=s._k1,
-                                    k2=s._k2, V_cap=s._V_cap, V_max=V_max)
+                                    k2=s._k2, V_limit=s._V_limit, V_max=V_max)
         G = s.data[key]
         # Demands from inside the bounds to ten times beyond them (clipping, scaling).
         for tau in rng.normal(size=(40, 6)) * np.geomspace(5, 500, 40)[:, None]:
@@ -254,7 +257,7 @@ def test_interval_splits_at_plant_changes_like_the_python_loop(paper_vehicle, pa
 
 
 def test_rotor_rk4_equals_the_python_rk4_step():
-    from auvctl.detection import rotor_step
+    from auvctl.thruster import rotor_step
 
     rng = np.random.default_rng(9)
     m = 8
