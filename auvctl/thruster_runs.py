@@ -16,6 +16,7 @@ Two kinds of run, both integrating the rotor physics of :mod:`auvctl.thruster`:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -23,13 +24,13 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
+from . import simulation_kernel as kernel
 from .exceptions import InputError
 from .faults import ThrusterCondition, condition_for
 from .thruster import (
     ThrusterParams,
     armature_current,
     electrical_power,
-    rotor_step,
     steady_speed,
     thrust,
     thruster_rhs,
@@ -295,7 +296,9 @@ def simulate_thrusters(
     ``plant`` holds ``(m,)`` arrays, in their parameters). The rotor is integrated by RK4
     with 2.5 ms steps -- independently of the detector's own model, which uses the
     closed-form solution -- and the fault, if any, switches the condition at ``t_fault``
-    exactly (the interval is split there).
+    exactly (the interval is split there). The loop runs compiled
+    (:func:`auvctl.simulation_kernel.rotor_series_rk4`, the arithmetic of
+    :func:`auvctl.thruster.rotor_step`).
 
     Parameters
     ----------
@@ -326,28 +329,14 @@ def simulate_thrusters(
     nominal = ThrusterCondition.nominal(m)
     faulty = condition_for(m, {j: fault for j in range(m)}) if fault else nominal
     n = np.zeros((N, m))
-    cur = np.zeros((N, m))
-    plant_R = {id(nominal): nominal.resistance_params(plant),
-               id(faulty): faulty.resistance_params(plant)}
-
-    def current(cond: ThrusterCondition, nk: NDArray, Vk: NDArray) -> NDArray:
-        return armature_current(nk, Vk, plant_R[id(cond)])
-
-    coef = {id(nominal): nominal.rotor_coefficients(plant),
-            id(faulty): faulty.rotor_coefficients(plant)}
-    for k in range(1, N):
-        t0, t1 = t[k - 1], t[k]
-        x = n[k - 1]
-        pieces = [(t0, t1, nominal if t_fault is None or t0 < t_fault - 1e-12 else faulty)]
-        if fault and t_fault is not None and t0 < t_fault < t1 - 1e-12:
-            pieces = [(t0, t_fault, nominal), (t_fault, t1, faulty)]
-        elif fault and t_fault is not None and t0 >= t_fault - 1e-12:
-            pieces = [(t0, t1, faulty)]
-        for a_, b_, cond in pieces:
-            x = rotor_step(x, V[k], coef[id(cond)], b_ - a_, jammed=cond.jammed,
-                           max_step=0.0025)
-        n[k] = x
-        cond = pieces[-1][2]
-        cur[k] = current(cond, x, V[k])
-    cur[0] = current(nominal, n[0], V[0])
+    conds = (nominal, faulty)
+    coef = np.ascontiguousarray([[np.broadcast_to(np.asarray(x, float), (m,))
+                                  for x in cond.rotor_coefficients(plant)] for cond in conds])
+    jammed = np.ascontiguousarray([cond.jammed for cond in conds])
+    late = np.zeros(N, dtype=bool)  # the faulty plant at the end of interval k
+    kernel.rotor_series_rk4(np.ascontiguousarray(V), float(dt), coef, jammed,
+                            math.inf if not fault or t_fault is None else float(t_fault),
+                            0.0025, n, late)
+    cur = np.where(late[:, None], armature_current(n, V, faulty.resistance_params(plant)),
+                   armature_current(n, V, nominal.resistance_params(plant)))
     return ThrusterRun(t, V, n, cur, t_fault if fault else None)

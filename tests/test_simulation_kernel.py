@@ -341,3 +341,49 @@ def test_batch_statuses_equal_the_classification(paper_vehicle):
         assert got.tolist() == ref
         seen |= set(ref)
     assert seen == {"ok", "saturated", "dof_lost"}
+
+
+def _python_thruster_series(plant, V, dt, duration, fault, t_fault):
+    """The open-loop series as auvctl.thruster_runs.simulate_thrusters computed it in Python
+    (rotor_step per interval, split at the fault)."""
+    from auvctl.faults import condition_for
+    from auvctl.thruster import armature_current, rotor_step
+
+    N = int(round(duration / dt)) + 1
+    m = V.shape[1]
+    t = np.arange(N) * dt
+    nominal = ThrusterCondition.nominal(m)
+    faulty = condition_for(m, {j: fault for j in range(m)}) if fault else nominal
+    n = np.zeros((N, m))
+    cur = np.zeros((N, m))
+    for k in range(1, N):
+        t0, t1 = t[k - 1], t[k]
+        x = n[k - 1]
+        pieces = [(t0, t1, nominal if t_fault is None or t0 < t_fault - 1e-12 else faulty)]
+        if fault and t_fault is not None and t0 < t_fault < t1 - 1e-12:
+            pieces = [(t0, t_fault, nominal), (t_fault, t1, faulty)]
+        elif fault and t_fault is not None and t0 >= t_fault - 1e-12:
+            pieces = [(t0, t1, faulty)]
+        for a_, b_, cond in pieces:
+            x = rotor_step(x, V[k], cond.rotor_coefficients(plant), b_ - a_,
+                           jammed=cond.jammed, max_step=0.0025)
+        n[k] = x
+        cur[k] = armature_current(x, V[k], pieces[-1][2].resistance_params(plant))
+    cur[0] = armature_current(n[0], V[0], nominal.resistance_params(plant))
+    return n, cur
+
+
+@pytest.mark.parametrize("fault,t_fault", [(None, None), (("jammed", {}), 0.4037),
+                                           (("fouled", {"effectiveness": 0.7, "torque_scale": 3.0}), 0.4),
+                                           (("lost_propeller", {}), 0.0)])
+def test_open_loop_thruster_series_equals_the_python_loop(paper_vehicle, fault, t_fault):
+    from auvctl.thruster_runs import simulate_thrusters
+
+    rng = np.random.default_rng(12)
+    plant = paper_vehicle.thruster_params
+    dt, duration = 0.01, 1.0  # a mid-interval fault at 0.4037 s, one on a sample at 0.4 s
+    V = rng.uniform(-24, 24, (101, 6))
+    run = simulate_thrusters(plant, V, dt, duration, fault=fault, t_fault=t_fault)
+    n_ref, cur_ref = _python_thruster_series(plant, V, dt, duration, fault, t_fault)
+    assert_allclose(run.n, n_ref, rtol=RTOL, atol=ATOL)
+    assert_allclose(run.current, cur_ref, rtol=RTOL, atol=ATOL)
