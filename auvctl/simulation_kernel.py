@@ -44,6 +44,7 @@ from numba import njit
 
 __all__ = [
     "rotor_speed",
+    "rotor_speeds",
     "rotor_rk4",
     "rotor_series_rk4",
     "vehicle_rhs",
@@ -324,6 +325,26 @@ def rotor_speed(n0: float, V: float, t: float, a: float, b: float, c: float) -> 
     kt = k * t
     m = m1 + d0 * k * math.exp(-kt) / (k - c * d0 * math.expm1(-kt))
     return s * m
+
+
+@njit(cache=True)
+def rotor_speeds(n0: np.ndarray, V: np.ndarray, t: float, a: np.ndarray, b: np.ndarray,
+                 c: np.ndarray, out: np.ndarray) -> None:
+    """:func:`rotor_speed` for ``m`` rotors at one time ``t`` [s] into ``out`` [rps].
+
+    Parameters
+    ----------
+    n0, V : (m,) ndarray
+        Speeds at the start of the hold [rps] and held voltages [V].
+    t : float
+        Time since the start of the hold [s].
+    a, b, c : (m,) ndarray
+        Coefficients [rps/(V s)], [1/s], [1/rps].
+    out : (m,) ndarray
+        Filled with the speeds (may be ``n0`` itself).
+    """
+    for i in range(n0.shape[0]):
+        out[i] = rotor_speed(n0[i], V[i], t, a[i], b[i], c[i])
 
 
 @njit(cache=True)

@@ -387,3 +387,14 @@ def test_open_loop_thruster_series_equals_the_python_loop(paper_vehicle, fault, 
     n_ref, cur_ref = _python_thruster_series(plant, V, dt, duration, fault, t_fault)
     assert_allclose(run.n, n_ref, rtol=RTOL, atol=ATOL)
     assert_allclose(run.current, cur_ref, rtol=RTOL, atol=ATOL)
+
+
+def test_rotor_speeds_of_many_rotors_equal_the_closed_form():
+    # The detector's model step: m rotors at one time (reversals included).
+    rng = np.random.default_rng(13)
+    m = 8
+    a, b, c = rng.uniform(1, 10, m), rng.uniform(1, 30, m), rng.uniform(0, 2, m)
+    n0, V = rng.uniform(-12, 12, m), rng.uniform(-60, 60, m)
+    out = np.empty(m)
+    kern.rotor_speeds(n0, V, 0.1, a, b, c, out)
+    assert_allclose(out, rotor_speed_zoh(n0, V, [0.1], a, b, c)[:, 0], rtol=RTOL, atol=ATOL)

@@ -28,6 +28,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .. import simulation_kernel as kernel
 from ..exceptions import InputError, ParameterError
 from ..faults import ThrusterCondition, ThrusterMeasurement
 from ..health import ThrusterHealth
@@ -38,7 +39,6 @@ from ..thruster import (
     armature_current,
     per_thruster,
     propeller_torque,
-    rotor_speed_zoh,
 )
 from .noise import SensorNoise
 from .signatures import classify_fault
@@ -74,7 +74,8 @@ class VoltageDrivenModel:
     def __init__(self, p: ThrusterParams, m: int, n0: ArrayLike = 0.0) -> None:
         self.p = p
         self.m = m
-        self._coef = ThrusterCondition.nominal(m).rotor_coefficients(p)
+        self._coef = tuple(np.ascontiguousarray(per_thruster(x, m), dtype=float)
+                           for x in ThrusterCondition.nominal(m).rotor_coefficients(p))
         self.n = np.array(per_thruster(n0, m))
 
     def reset(self, n0: ArrayLike = 0.0) -> None:
@@ -102,11 +103,14 @@ class VoltageDrivenModel:
         (m,) ndarray
             ``(V - 2 pi Km n_model) / Ra`` at the end of the step [A].
         """
-        V = per_thruster(V, self.m)
+        V = np.ascontiguousarray(per_thruster(V, self.m), dtype=float)
         a, b, c = self._coef
         # The held-voltage rotor equation has a closed-form solution (a Riccati equation;
         # auvctl.thruster.rotor_speed_zoh): exact, and 7 times cheaper than RK4 sub-steps.
-        self.n = rotor_speed_zoh(self.n, V, [dt], a, b, c)[:, -1]
+        # Evaluated compiled, one call per step.
+        n = np.empty(self.m)
+        kernel.rotor_speeds(self.n, V, float(dt), a, b, c, n)
+        self.n = n
         return armature_current(self.n, V, self.p)
 
 
