@@ -75,7 +75,12 @@ def per_thruster(x: ArrayLike, m: int) -> NDArray[np.float64]:
     (m,) ndarray
         A broadcast view; copy it (``np.array``) before writing.
     """
-    return np.broadcast_to(np.asarray(x, dtype=float), (m,))
+    a = np.asarray(x, dtype=float)
+    if a.shape == (m,):  # already one per thruster: a read-only view, without broadcasting
+        view = a.view()
+        view.flags.writeable = False
+        return view
+    return np.broadcast_to(a, (m,))
 
 
 @dataclass(frozen=True)
