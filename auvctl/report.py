@@ -148,6 +148,9 @@ def _run_parallel(keys: list[str], out: Path, quick: bool,
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     ctx = multiprocessing.get_context("forkserver")
+    # The workers fork from a server that has imported the studies' common code and loaded
+    # the compiled closed loop once.
+    ctx.set_forkserver_preload(["auvctl.report", "auvctl.campaign.preload"])
     with ctx.Manager() as manager:
         messages = manager.Queue() if on_step is not None else None
         put = None if messages is None else _Forward(messages)

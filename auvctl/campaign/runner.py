@@ -268,7 +268,7 @@ def _run_processes(todo: list[RunSpec], workers: int, record: Callable[[dict], N
     # (fork from a process with threads -- a progress bar, a Dask client -- is unsafe; spawn
     # would import numpy, scipy and cvxpy in every worker).
     ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["auvctl.campaign", "auvctl.simulation", "auvctl.detection"])
+    ctx.set_forkserver_preload(["auvctl.campaign", "auvctl.campaign.preload"])
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
     futures = {pool.submit(execute_run, spec): spec for spec in todo}
     try:

@@ -74,7 +74,7 @@ class VoltageDrivenModel:
     def __init__(self, p: ThrusterParams, m: int, n0: ArrayLike = 0.0) -> None:
         self.p = p
         self.m = m
-        self._coef = tuple(np.ascontiguousarray(per_thruster(x, m), dtype=float)
+        self._coef = tuple(np.array(per_thruster(x, m), dtype=float)  # writable, for Numba
                            for x in ThrusterCondition.nominal(m).rotor_coefficients(p))
         self.n = np.array(per_thruster(n0, m))
 
@@ -103,7 +103,7 @@ class VoltageDrivenModel:
         (m,) ndarray
             ``(V - 2 pi Km n_model) / Ra`` at the end of the step [A].
         """
-        V = np.ascontiguousarray(per_thruster(V, self.m), dtype=float)
+        V = np.array(per_thruster(V, self.m), dtype=float)
         a, b, c = self._coef
         # The held-voltage rotor equation has a closed-form solution (a Riccati equation;
         # auvctl.thruster.rotor_speed_zoh): exact, and 7 times cheaper than RK4 sub-steps.
