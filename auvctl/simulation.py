@@ -67,7 +67,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import simulation_kernel as kernel
 from .allocation import AllocationSetup, Allocator
-from .controller import ControllerGains, control_law
+from .controller import Controller, ControllerGains, PaperController
 from .exceptions import InputError, ParameterError, SimulationError
 from .faults import (
     FaultSchedule,
@@ -76,7 +76,8 @@ from .faults import (
     ThrusterCondition,
     ThrusterMeasurement,
 )
-from .guidance import WaypointPath
+from .guidance import Guidance, WaypointPath
+from .health import ThrusterHealth
 from .params import Vehicle
 from .results import FaultRecord, SimulationResult
 from .thruster import (
@@ -239,6 +240,17 @@ def _state_text(y: list[float] | NDArray, n: NDArray) -> str:
             f"n = {np.array2string(np.asarray(n), precision=3)} [rps]")
 
 
+def _six(value: ArrayLike, who: str, t: float) -> NDArray[np.float64]:
+    """A controller's or guidance's output as 6 finite floats, or a clear error."""
+    try:
+        out = np.asarray(value, dtype=float).reshape(6)
+    except (TypeError, ValueError):
+        raise InputError(f"{who} at t = {t:.4f} s: expected 6 numbers, got {value!r}") from None
+    if not np.all(np.isfinite(out)):
+        raise InputError(f"{who} at t = {t:.4f} s: expected finite values, got {out.tolist()}")
+    return out
+
+
 def _check_state(y: list[float], n: NDArray, t: float, options: SimulationOptions) -> None:
     problem = None
     if not all(map(math.isfinite, y)) or not np.all(np.isfinite(n)):
@@ -263,7 +275,9 @@ class _Run:
     model: VehicleModel
     allocator: Allocator
     estimator: HealthEstimator
-    gains: ControllerGains
+    controller: Controller
+    guidance: Guidance
+    time_only: bool  # the guidance is a WaypointPath: eta_ref is precomputed
     options: SimulationOptions
     t_grid: NDArray
     eta_ref: NDArray
@@ -313,7 +327,9 @@ def _loop_reference(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArra
         # 2-4. guidance, control, allocation, saturation
         eta = np.array(y[:6])
         nu = np.array(y[6:])
-        tau_d = control_law(eta, nu, run.eta_ref[k], run.gains)
+        if not run.time_only:
+            run.eta_ref[k] = _six(run.guidance.reference(t, eta, nu, health), "guidance", t)
+        tau_d = _six(run.controller.force(t, eta, nu, run.eta_ref[k]), "controller", t)
         alloc = run.allocator.allocate(tau_d, health)
         V = np.clip(alloc.voltage, -run.V_max, run.V_max)
         T_now = plant.thrust(n)
@@ -384,11 +400,14 @@ def _allocation_data(setup: AllocationSetup, V_max: NDArray) -> NDArray:
 def _loop_compiled(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArray]:
     """The closed loop in compiled code (:mod:`auvctl.simulation_kernel`).
 
-    The plant, the paper's controller and the log always run compiled. A linear allocator
-    (:meth:`~auvctl.allocation.Allocator.linear_form`) with the oracle's health estimate
-    runs compiled too, one call per stretch of constant estimate (cut about 200 times for
-    the progress report); any other allocator or estimator is called from Python once per
-    control instant, between compiled control intervals. Only the thrusts and voltages are
+    The plant and the log always run compiled; so does the paper's controller
+    (:class:`~auvctl.controller.PaperController`) on a precomputed
+    :class:`~auvctl.guidance.WaypointPath` reference. With both, a linear allocator
+    (:meth:`~auvctl.allocation.Allocator.linear_form`) and the oracle's health estimate,
+    the allocation runs compiled too, one call per stretch of constant estimate (cut about
+    200 times for the progress report). Otherwise the estimator, guidance, controller and
+    allocator that are Python objects are called from Python once per control instant,
+    between compiled control intervals. Only the thrusts and voltages are
     taken from the allocation in the loop; the achieved force, residual, saturation flags
     and status are computed afterwards, per health state, for the whole run at once.
     """
@@ -401,10 +420,13 @@ def _loop_compiled(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArray
     Bm = np.ascontiguousarray(model.B, dtype=float)
     plant = np.ascontiguousarray(np.stack([_plant_row(p) for p in run.plants]))
     starts = np.asarray(run.epoch_starts, dtype=float)
-    g = run.gains
+    # The paper's controller on the precomputed reference runs compiled; any other controller
+    # or guidance is asked from Python at each instant (then so is the allocator).
+    paper = run.time_only and type(run.controller) is PaperController
+    g = run.controller.gains if paper else ControllerGains()
     gains = np.array([g.k_rho, g.k_theta, g.k_v, g.k_w, g.v_max, g.w_max])
     limits = np.array([options.max_speed, options.max_rate, options.max_pitch])
-    eta_ref = np.ascontiguousarray(run.eta_ref, dtype=float)
+    eta_ref = run.eta_ref  # (K + 1, 6) float, C order; filled here for a Python guidance
     t_grid = np.ascontiguousarray(t_grid, dtype=float)
     cols = kernel.log_columns(m)
     log = np.zeros((K + 1, max(c.stop for c in cols.values())))
@@ -413,7 +435,7 @@ def _loop_compiled(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArray
     state[12:12 + m] = n
     V_max = np.ascontiguousarray(run.V_max, dtype=float)
     no_gain, no_data, zeros = np.zeros((m, 6)), np.zeros((kernel.ALLOC_FIELDS, m)), np.zeros(m)
-    flags = kernel.FLAG_PAPER_CONTROLLER
+    flags = kernel.FLAG_PAPER_CONTROLLER if paper else 0
 
     def advance(k0: int, k1: int, fl: int, V: NDArray, T: NDArray, G: NDArray,
                 data: NDArray) -> None:
@@ -439,8 +461,9 @@ def _loop_compiled(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArray
     solve_time = np.full(K + 1, np.nan)
     preset: dict[int, str] = {}
     spans: list[tuple[int, int, AllocationSetup]] = []  # rows [a, b) allocated with a setup
-    form = (run.allocator.linear_form() if isinstance(run.estimator, OracleHealthEstimator)
-            else None)
+    linear_form = getattr(run.allocator, "linear_form", None)  # duck-typed allocators lack it
+    form = (linear_form() if linear_form is not None and paper
+            and isinstance(run.estimator, OracleHealthEstimator) else None)
     if form is not None:
         fl = flags | (kernel.FLAG_ALLOCATE_SCALE if form[1] else kernel.FLAG_ALLOCATE_CLIP)
         cuts = {0, K + 1} | set(range(report_every, K + 1, report_every))
@@ -450,7 +473,7 @@ def _loop_compiled(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArray
         for k0, k1 in zip(edges[:-1], edges[1:], strict=True):
             health = run.estimator.update(float(t_grid[k0]), None)
             setup = run.allocator.setup(health)
-            G, _ = run.allocator.linear_form(health)
+            G, _ = linear_form(health)
             advance(k0, k1, fl, zeros, zeros, np.ascontiguousarray(G, dtype=float),
                     _allocation_data(setup, V_max))
             spans.append((k0, k1, setup))
@@ -458,6 +481,7 @@ def _loop_compiled(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArray
                 report(k1)
     else:
         c_n, c_meas, c_V = cols["n"], cols["measured_current"], cols["voltage"]
+        c_tau = cols["tau_demand"]
         oracle = isinstance(run.estimator, OracleHealthEstimator)
         T_prev = zeros
         setups: list[AllocationSetup] = []
@@ -469,7 +493,13 @@ def _loop_compiled(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArray
                 t=t, n=log[k, c_n].copy(), V=log[k - 1, c_V].copy() if k else zeros,
                 current=log[k, c_meas].copy(), thrust_command=T_prev)
             health = run.estimator.update(t, meas)
-            alloc = run.allocator.allocate(log[k, cols["tau_demand"]], health)
+            if not paper:
+                eta, nu = log[k, cols["eta"]].copy(), log[k, cols["nu"]].copy()
+                if not run.time_only:
+                    eta_ref[k] = _six(run.guidance.reference(t, eta, nu, health), "guidance", t)
+                log[k, c_tau] = _six(run.controller.force(t, eta, nu, eta_ref[k]),
+                                     "controller", t)
+            alloc = run.allocator.allocate(log[k, c_tau], health)
             setup = alloc.setup
             data = data_of.get(id(setup))
             if data is None:
@@ -513,11 +543,12 @@ def _loop_compiled(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArray
 
 def simulate(
     vehicle: Vehicle,
-    path: WaypointPath,
+    path: Guidance,
     allocator: Allocator,
     *,
     duration: float,
     gains: ControllerGains | None = None,
+    controller: Controller | None = None,
     faults: FaultSchedule | None = None,
     ocean_current: ArrayLike = (0.0, 0.0, 0.0),
     options: SimulationOptions | None = None,
@@ -535,14 +566,21 @@ def simulate(
     ----------
     vehicle : Vehicle
         The plant (rigid body, hydrodynamics, thrusters).
-    path : WaypointPath
-        Guidance: the pose reference.
+    path : Guidance
+        Guidance: the pose reference. A :class:`~auvctl.guidance.WaypointPath` (the paper's
+        time-parameterised reference, evaluated for the whole run at once) or any object
+        with the :class:`~auvctl.guidance.Guidance` methods, asked once per control instant.
     allocator : Allocator
-        Any allocator of :mod:`auvctl.allocation`, built for ``vehicle``.
+        Any allocator of :mod:`auvctl.allocation`, built for ``vehicle``; its
+        :meth:`~auvctl.allocation.Allocator.reset` is called before the run.
     duration : float
         Length of the run [s], > 0.
     gains : ControllerGains, optional
-        Controller gains and limits; the paper's by default.
+        Gains and limits of the paper's controller (:class:`~auvctl.controller.PaperController`);
+        the paper's by default. Not together with ``controller``.
+    controller : Controller, optional
+        Any object with the :class:`~auvctl.controller.Controller` methods; default
+        ``PaperController(gains)``.
     faults : FaultSchedule, optional
         Thruster faults; none by default.
     ocean_current : (3,) array_like, default (0, 0, 0)
@@ -555,7 +593,8 @@ def simulate(
         detection unless a fault has a ``detection_delay``).
     eta0, nu0 : (6,) array_like, optional
         Initial pose [m, rad] and body velocity [m/s, rad/s]; default the reference at
-        ``t0``, at rest.
+        ``t0`` (for a guidance other than a ``WaypointPath``: its reference for a vehicle at
+        the origin, at rest, healthy), at rest.
     n0 : (m,) array_like, optional
         Initial propeller speeds [rps]; default 0.
     t0 : float, default 0
@@ -575,11 +614,18 @@ def simulate(
     ParameterError
         For a fault on a thruster the vehicle lacks, a fault outside the run, a non-positive
         duration, or initial values of the wrong shape.
+    InputError
+        For ``gains`` and ``controller`` given together, or a controller or guidance that
+        returns something other than 6 finite numbers.
     SimulationError
         If the run diverges; the message names the time and the state.
     """
     wall0 = time.perf_counter()
-    gains = gains or ControllerGains()
+    if controller is None:
+        controller = PaperController(gains or ControllerGains())
+    elif gains is not None:
+        raise InputError("simulate: give gains (for the paper's controller) or a controller, "
+                         "not both")
     faults = faults or FaultSchedule()
     options = options or SimulationOptions()
     m = vehicle.n_thrusters
@@ -605,7 +651,17 @@ def simulate(
     K = max(1, math.ceil(duration / h - 1e-9))
     t_grid = t0 + h * np.arange(K + 1)
     t_grid[-1] = t_end
-    eta_ref_all = path.eta_ref(t_grid)
+    # The paper's time-only reference is evaluated for the whole run at once; any other
+    # guidance is asked at each control instant, with the state and the health estimate.
+    time_only = (isinstance(path, WaypointPath)
+                 and type(path).reference is WaypointPath.reference)
+    if time_only:
+        eta_ref_all = np.ascontiguousarray(path.eta_ref(t_grid), dtype=float)
+    else:
+        eta_ref_all = np.empty((K + 1, 6))
+        path.reset(vehicle, t0)
+        eta_ref_all[0] = _six(path.reference(t0, np.zeros(6), np.zeros(6),
+                                             ThrusterHealth.healthy(vehicle)), "guidance", t0)
 
     def initial(value: ArrayLike | None, default: NDArray, size: int, what: str) -> NDArray:
         if value is None:
@@ -636,11 +692,15 @@ def simulate(
     plant = plant_at(t0)
     if plant.any_jammed:
         n = np.where(plant.jammed, 0.0, n)
-    run = _Run(vehicle=vehicle, model=model, allocator=allocator, estimator=estimator,
-               gains=gains, options=options, t_grid=t_grid, eta_ref=eta_ref_all, h=h,
-               epoch_starts=epoch_starts, plants=plants, current=current, V_max=V_max,
-               progress=progress)
     estimator.reset(vehicle, t0)
+    allocator.reset()
+    controller.reset(vehicle, t0)
+    if not time_only:
+        path.reset(vehicle, t0)  # again: the default initial pose asked it once already
+    run = _Run(vehicle=vehicle, model=model, allocator=allocator, estimator=estimator,
+               controller=controller, guidance=path, time_only=time_only, options=options,
+               t_grid=t_grid, eta_ref=eta_ref_all, h=h, epoch_starts=epoch_starts,
+               plants=plants, current=current, V_max=V_max, progress=progress)
     if options.integrator == "zoh-exact":
         rec, statuses = _loop_compiled(run, y, n)
     else:
@@ -654,10 +714,15 @@ def simulate(
         "duration_s": duration,
         "t0_s": t0,
         "ocean_current_ned_m_s": current.tolist(),
-        "gains": {fl.name: getattr(gains, fl.name) for fl in fields(gains)},
-        "path": {"speed_m_s": path.speed, "holds_s": path.holds.tolist(),
-                 "heading_rad": path.heading, "start_time_s": path.start_time},
+        "controller": type(controller).__name__,
+        "guidance": type(path).__name__,
     }
+    if isinstance(controller, PaperController):
+        meta["gains"] = {fl.name: getattr(controller.gains, fl.name)
+                         for fl in fields(controller.gains)}
+    if isinstance(path, WaypointPath):
+        meta["path"] = {"speed_m_s": path.speed, "holds_s": path.holds.tolist(),
+                        "heading_rad": path.heading, "start_time_s": path.start_time}
     meta.update(metadata or {})
     names = vehicle.thruster_names
     records = tuple(
@@ -669,5 +734,6 @@ def simulate(
         t=t_grid, eta_ref=eta_ref_all, allocation_status=statuses, **rec,
         vehicle=vehicle.name, thruster_names=tuple(names),
         thrust_max=thrust_bounds(vehicle.thruster_params)[1], V_max=V_max.copy(),
-        allocator=allocator.method, faults=records, waypoints=path.waypoints,
+        allocator=allocator.method, faults=records,
+        waypoints=getattr(path, "waypoints", np.zeros((0, 3))),
         health_estimator=type(estimator).__name__, wall_time_s=wall, metadata=meta)
