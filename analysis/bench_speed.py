@@ -136,7 +136,7 @@ def _process(tree: Path, argv: list[str], **extra: str) -> dict[str, float]:
     return {"wall_time_s": wall, "peak_rss_MB": peak / 2**20}
 
 
-def measure(tree: Path, args: argparse.Namespace) -> dict[str, object]:
+def measure(tree: Path, args: argparse.Namespace, baseline: bool = False) -> dict[str, object]:
     print(f"== {tree.name}", flush=True)
     commit = subprocess.run(["git", "-C", str(tree), "rev-parse", "--short", "HEAD"],
                             capture_output=True, text=True).stdout.strip()
@@ -172,7 +172,7 @@ def measure(tree: Path, args: argparse.Namespace) -> dict[str, object]:
                                                   "--overwrite"], NUMBA_CACHE_DIR=cache)
             print(f"  report --quick: {rec['report_quick']['wall_time_s']:.1f} s, "
                   f"{rec['report_quick']['peak_rss_MB']:.0f} MB", flush=True)
-        if args.report_full:
+        if args.report_full and (not baseline or args.report_full_baseline):
             rec["report_full"] = _process(tree, ["report", "--out", f"{tmp}/rf", "--overwrite"],
                                           NUMBA_CACHE_DIR=cache)
             print(f"  report (make demo): {rec['report_full']['wall_time_s']:.1f} s, "
@@ -208,9 +208,11 @@ def _rst(record: dict) -> list[str]:
     for key, text in (("campaign", "campaign ``horizontal-faults``, 100 runs, 2 workers"),
                       ("report_quick", "``auvctl report --quick``"),
                       ("report_full", "``make demo`` (full report)")):
-        if all(key in t for t in trees):
-            row(f"{text} [s]", [f"{t[key]['wall_time_s']:.1f}" for t in trees])
-            row(f"{text}, peak memory [MB]", [f"{t[key]['peak_rss_MB']:.0f}" for t in trees])
+        if any(key in t for t in trees):
+            row(f"{text} [s]", [f"{t[key]['wall_time_s']:.1f}" if key in t else "not run"
+                                for t in trees])
+            row(f"{text}, peak memory [MB]", [f"{t[key]['peak_rss_MB']:.0f}" if key in t
+                                              else "not run" for t in trees])
     return lines
 
 
@@ -221,6 +223,8 @@ def main() -> None:
     ap.add_argument("--campaign", action="store_true", help="also the 100-run campaign")
     ap.add_argument("--report", action="store_true", help="also report --quick")
     ap.add_argument("--report-full", action="store_true", help="also the full report")
+    ap.add_argument("--report-full-baseline", action="store_true",
+                    help="the full report of the baseline too (it took about 7 minutes)")
     ap.add_argument("--no-write", action="store_true", help="print only")
     args = ap.parse_args()
 
@@ -229,7 +233,7 @@ def main() -> None:
                           "load_average": " ".join(f"{x:.1f}" for x in os.getloadavg())},
               "trees": []}
     if args.baseline is not None:
-        base = measure(args.baseline.resolve(), args)
+        base = measure(args.baseline.resolve(), args, baseline=True)
         base["label"] = "before (baseline checkout)"
         record["trees"].append(base)
     new = measure(ROOT, args)
