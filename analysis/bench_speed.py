@@ -50,17 +50,19 @@ for rate in (10, 50):
                                               f"simulation.control_rate={rate}"])
         alloc = scen.make_allocator()
         scen.run(allocator=alloc)  # warm-up: compile cache, allocator set-up
-        best = min(_t(scen, alloc) for _ in range(REPEAT))
-        rows.append({"allocator": name, "control_rate_hz": rate, "wall_time_s": best})
+        times = [_t(scen, alloc) for _ in range(REPEAT)]
+        rows.append({"allocator": name, "control_rate_hz": rate,
+                     "wall_time_s": min(w for w, _ in times),
+                     "cpu_time_s": min(c for _, c in times)})
 print(json.dumps(rows))
 """
 
 CASE2_HEAD = r"""
 import time
 def _t(scen, alloc):
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     scen.run(allocator=alloc)
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 """
 
 ALLOCATION = r"""
@@ -144,7 +146,8 @@ def measure(tree: Path, args: argparse.Namespace, baseline: bool = False) -> dic
     rec["case2"] = _python(tree, CASE2_HEAD + CASE2.replace("REPEAT", str(args.repeat)))
     for r in rec["case2"]:
         print(f"  Case 2, {r['allocator']:11s} {r['control_rate_hz']:2d} Hz: "
-              f"{r['wall_time_s']:.3f} s", flush=True)
+              f"{r['wall_time_s']:.3f} s wall, {r.get('cpu_time_s', float('nan')):.3f} s CPU",
+              flush=True)
     rec["allocation_per_call_s"] = _python(tree, ALLOCATION)
     print("  allocation per call: " + ", ".join(
         f"{k} {1e6 * v:.1f} us" for k, v in rec["allocation_per_call_s"].items()), flush=True)
@@ -194,9 +197,12 @@ def _rst(record: dict) -> list[str]:
         lines.append(f"   * - {label}")
         lines.extend(f"     - {v}" for v in values)
 
+    cpu = all("cpu_time_s" in r for t in trees for r in t["case2"])
     for i, r in enumerate(trees[0]["case2"]):
-        row(f"Case 2, ``{r['allocator']}``, {r['control_rate_hz']} Hz [s]",
-            [f"{t['case2'][i]['wall_time_s']:.3f}" for t in trees])
+        row(f"Case 2, ``{r['allocator']}``, {r['control_rate_hz']} Hz, wall"
+            + (" (CPU)" if cpu else "") + " [s]",
+            [f"{t['case2'][i]['wall_time_s']:.3f}"
+             + (f" ({t['case2'][i]['cpu_time_s']:.3f})" if cpu else "") for t in trees])
     for k in trees[0]["allocation_per_call_s"]:
         row(f"allocation per call, ``{k}`` [us]",
             [f"{1e6 * t['allocation_per_call_s'][k]:.1f}" for t in trees])
@@ -226,7 +232,13 @@ def main() -> None:
     ap.add_argument("--report-full-baseline", action="store_true",
                     help="the full report of the baseline too (it took about 7 minutes)")
     ap.add_argument("--no-write", action="store_true", help="print only")
+    ap.add_argument("--rst-only", action="store_true",
+                    help="only rewrite speed.rst from an existing speed.json")
     args = ap.parse_args()
+    if args.rst_only:
+        record = json.loads((OUT / "speed.json").read_text())
+        (OUT / "speed.rst").write_text("\n".join(_rst(record)) + "\n")
+        return
 
     record = {"machine": {"platform": platform.platform(), "cpu_count": os.cpu_count(),
                           "python": platform.python_version(),
