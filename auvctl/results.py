@@ -484,10 +484,12 @@ class SimulationResult:
         with path.open("w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(cols.keys())
-            data = list(cols.values())
-            for k in range(len(self.t)):
-                w.writerow([(f"{c[k]:.9g}" if c.dtype.kind == "f" else
-                             (int(c[k]) if c.dtype.kind == "b" else c[k])) for c in data])
+            # Column by column on Python scalars (tolist), then row by row: the same text as
+            # formatting each numpy scalar, several times faster.
+            data = [[f"{x:.9g}" for x in c.tolist()] if c.dtype.kind == "f" else
+                    [int(x) for x in c.tolist()] if c.dtype.kind == "b" else c.tolist()
+                    for c in cols.values()]
+            w.writerows(zip(*data, strict=True))
         return path
 
 
