@@ -319,7 +319,7 @@ class ClosedFormAllocator(Allocator):
         return self.setup(health).data["case"]
 
     def linear_form(self, health: ThrusterHealth | None = None
-                    ) -> tuple[NDArray[np.float64], bool]:
+                    ) -> tuple[NDArray[np.float64], bool] | None:
         """``(K, False)``: the closed-form gain of the health state's fault case, clipped
         (see :meth:`Allocator.linear_form`).
 
@@ -328,6 +328,9 @@ class ClosedFormAllocator(Allocator):
         health : ThrusterHealth, optional
             Health state; healthy if omitted.
         """
+        if type(self)._solve is not ClosedFormAllocator._solve or type(self).allocate is not \
+                Allocator.allocate:
+            return None  # a subclass that allocates differently is not this gain
         return self.setup(health).data["K"], False
 
     def _solve(self, tau: NDArray[np.float64], s: AllocationSetup

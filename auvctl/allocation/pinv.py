@@ -143,7 +143,7 @@ class PseudoInverseAllocator(Allocator):
         return self.setup(health).data["P"] @ check_tau(tau)
 
     def linear_form(self, health: ThrusterHealth | None = None
-                    ) -> tuple[NDArray[np.float64], bool]:
+                    ) -> tuple[NDArray[np.float64], bool] | None:
         """``(P, scale)``: the weighted pseudo-inverse of the working thrusters and whether
         the saturation rule scales (see :meth:`Allocator.linear_form`).
 
@@ -152,6 +152,9 @@ class PseudoInverseAllocator(Allocator):
         health : ThrusterHealth, optional
             Health state; healthy if omitted.
         """
+        if type(self)._solve is not PseudoInverseAllocator._solve or type(self).allocate is not \
+                Allocator.allocate:
+            return None  # a subclass that allocates differently is not this gain
         return self.setup(health).data["P"], self.saturation == "scale"
 
     def _solve(self, tau: NDArray[np.float64], s: AllocationSetup
