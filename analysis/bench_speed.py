@@ -31,6 +31,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import subprocess
 import sys
 import tempfile
@@ -121,10 +122,11 @@ def _tree_rss(pid: int) -> int:
 
 
 def _process(tree: Path, argv: list[str], **extra: str) -> dict[str, float]:
-    """Run ``python -m`` style CLI ``argv`` in ``tree``; wall time and peak tree RSS."""
+    """Run the CLI with ``argv`` in ``tree``: wall time, CPU time and peak tree RSS."""
     code = "import sys; from auvctl.cli import main; sys.argv = ['auvctl'] + sys.argv[1:]; " \
            "sys.exit(main())"
     t0 = time.perf_counter()
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     proc = subprocess.Popen([sys.executable, "-c", code, *argv], env=_env(tree, **extra),
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             cwd=tempfile.gettempdir())
@@ -133,9 +135,12 @@ def _process(tree: Path, argv: list[str], **extra: str) -> dict[str, float]:
         peak = max(peak, _tree_rss(proc.pid))
         time.sleep(0.1)
     wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(argv)} in {tree} failed: {proc.stderr.read().decode()}")
-    return {"wall_time_s": wall, "peak_rss_MB": peak / 2**20}
+    # CPU time of the process and every descendant it waited for (workers included).
+    cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+    return {"wall_time_s": wall, "cpu_time_s": cpu, "peak_rss_MB": peak / 2**20}
 
 
 def measure(tree: Path, args: argparse.Namespace, baseline: bool = False) -> dict[str, object]:
@@ -208,15 +213,19 @@ def _rst(record: dict) -> list[str]:
             [f"{1e6 * t['allocation_per_call_s'][k]:.1f}" for t in trees])
     labels = {"first_no_figures": "first after install (compile), no figures",
               "later_no_figures": "later, no figures", "later_with_figures": "later, figures"}
+    def wall_cpu(r: dict) -> str:
+        return f"{r['wall_time_s']:.1f}" + (f" ({r['cpu_time_s']:.1f})" if "cpu_time_s" in r
+                                            else "")
+
     for k, text in labels.items():
-        row(f"``auvctl simulate paper-case2``, {text} [s]",
-            [f"{t['cli_simulate'][k]['wall_time_s']:.2f}" for t in trees])
+        row(f"``auvctl simulate paper-case2``, {text}, wall (CPU) [s]",
+            [wall_cpu(t["cli_simulate"][k]) for t in trees])
     for key, text in (("campaign", "campaign ``horizontal-faults``, 100 runs, 2 workers"),
                       ("report_quick", "``auvctl report --quick``"),
                       ("report_full", "``make demo`` (full report)")):
         if any(key in t for t in trees):
-            row(f"{text} [s]", [f"{t[key]['wall_time_s']:.1f}" if key in t else "not run"
-                                for t in trees])
+            row(f"{text}, wall (CPU) [s]", [wall_cpu(t[key]) if key in t else "not run"
+                                            for t in trees])
             row(f"{text}, peak memory [MB]", [f"{t[key]['peak_rss_MB']:.0f}" if key in t
                                               else "not run" for t in trees])
     return lines
