@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import html
+import inspect
 import time
 import traceback
 from collections.abc import Callable
@@ -133,6 +134,8 @@ def _run_study(key: str, folder: Path, quick: bool,
         if on_step is None:
             return study.run(folder, quick=quick), "", ""
         on_step(key, "started")
+        if "progress" not in inspect.signature(study.run).parameters:
+            return study.run(folder, quick=quick), "", ""  # a study without inner progress
         return study.run(folder, quick=quick,
                          progress=lambda message: on_step(key, message)), "", ""
     except Exception as exc:  # noqa: BLE001 - reported as the study's failure

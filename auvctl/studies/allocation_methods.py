@@ -3,6 +3,7 @@ BlueROV2 Heavy, healthy and under faults, open and closed loop (Bodson's measure
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 from ..allocation.method_comparison import compare_methods, fault_sets
@@ -20,7 +21,8 @@ TITLE = "Allocation methods of the literature compared: accuracy, cost, closed l
 QUICK_LOOP_METHODS = ("pinv", "fast-qp", "lp-error", "px4", "sls-rate", "dynamic")
 
 
-def run(out: Path, quick: bool = False) -> StudyResult:
+def run(out: Path, quick: bool = False,
+        progress: Callable[[str], None] | None = None) -> StudyResult:
     """Compare every allocation method on both vehicles and in the closed loop.
 
     Parameters
@@ -31,6 +33,8 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         40 demands inside and 10 outside the set (instead of 400 and 200) for three health
         states per vehicle (healthy, T4 failed, T1 and T4 failed; instead of all), and one
         closed-loop scenario (in the current) of 210 s with :data:`QUICK_LOOP_METHODS`.
+    progress : callable, optional
+        Called with the part being computed.
 
     Returns
     -------
@@ -47,7 +51,9 @@ def run(out: Path, quick: bool = False) -> StudyResult:
               f"of uniform samples of the attainable set ({n_in} per health state) met "
               "exactly; its standard error is in the tables.")
     comparisons = {}
+    say = progress or (lambda _message: None)
     for vname in ("paper-auv", "bluerov2-heavy"):
+        say(f"every method on {vname}")
         vehicle = load_vehicle(vname)
         healths = None
         if quick:  # healthy, one fault, the paper's double fault
@@ -78,9 +84,11 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         "states; the number in brackets is the mean direction error outside the set "
         "(0 for the direction-preserving methods)."))
     if quick:  # both faults (100 s, 200 s), in the current, six methods
+        say("closed loop")
         cl = closed_loop_comparison(QUICK_LOOP_METHODS, duration=210.0, current=OCEAN_CURRENT,
                                     without_current=False)
     else:
+        say("closed loop")
         cl = closed_loop_comparison(current=OCEAN_CURRENT)
     cl.save(out / "methods_closed_loop")
     result.tables.append(TableOut("methods_closed_loop", cl))
