@@ -127,9 +127,9 @@ def _process(tree: Path, argv: list[str], **extra: str) -> dict[str, float]:
            "sys.exit(main())"
     t0 = time.perf_counter()
     r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    err = tempfile.TemporaryFile()  # a file, not a pipe: a long report cannot block on it
     proc = subprocess.Popen([sys.executable, "-c", code, *argv], env=_env(tree, **extra),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            cwd=tempfile.gettempdir())
+                            stdout=subprocess.DEVNULL, stderr=err, cwd=tempfile.gettempdir())
     peak = 0
     while proc.poll() is None:
         peak = max(peak, _tree_rss(proc.pid))
@@ -137,7 +137,9 @@ def _process(tree: Path, argv: list[str], **extra: str) -> dict[str, float]:
     wall = time.perf_counter() - t0
     r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
-        raise RuntimeError(f"{' '.join(argv)} in {tree} failed: {proc.stderr.read().decode()}")
+        err.seek(0)
+        raise RuntimeError(f"{' '.join(argv)} in {tree} failed: {err.read().decode()}")
+    err.close()
     # CPU time of the process and every descendant it waited for (workers included).
     cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
     return {"wall_time_s": wall, "cpu_time_s": cpu, "peak_rss_MB": peak / 2**20}
