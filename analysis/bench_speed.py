@@ -140,7 +140,7 @@ def _process(tree: Path, argv: list[str], **extra: str) -> dict[str, float]:
         err.seek(0)
         raise RuntimeError(f"{' '.join(argv)} in {tree} failed: {err.read().decode()}")
     err.close()
-    # CPU time of the process and every descendant it waited for (workers included).
+    # CPU time of the process and the descendants it waited for (not forkserver workers).
     cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
     return {"wall_time_s": wall, "cpu_time_s": cpu, "peak_rss_MB": peak / 2**20}
 
@@ -204,30 +204,29 @@ def _rst(record: dict) -> list[str]:
         lines.append(f"   * - {label}")
         lines.extend(f"     - {v}" for v in values)
 
-    cpu = all("cpu_time_s" in r for t in trees for r in t["case2"])
+    def cell(r: dict, digits: int) -> str:
+        return f"{r['wall_time_s']:.{digits}f}" + (
+            f" ({r['cpu_time_s']:.{digits}f})" if "cpu_time_s" in r else "")
+
     for i, r in enumerate(trees[0]["case2"]):
-        row(f"Case 2, ``{r['allocator']}``, {r['control_rate_hz']} Hz, wall"
-            + (" (CPU)" if cpu else "") + " [s]",
-            [f"{t['case2'][i]['wall_time_s']:.3f}"
-             + (f" ({t['case2'][i]['cpu_time_s']:.3f})" if cpu else "") for t in trees])
+        row(f"Case 2, ``{r['allocator']}``, {r['control_rate_hz']} Hz, wall (CPU) [s]",
+            [cell(t["case2"][i], 3) for t in trees])
     for k in trees[0]["allocation_per_call_s"]:
         row(f"allocation per call, ``{k}`` [us]",
             [f"{1e6 * t['allocation_per_call_s'][k]:.1f}" for t in trees])
     labels = {"first_no_figures": "first after install (compile), no figures",
               "later_no_figures": "later, no figures", "later_with_figures": "later, figures"}
-    def wall_cpu(r: dict) -> str:
-        return f"{r['wall_time_s']:.1f}" + (f" ({r['cpu_time_s']:.1f})" if "cpu_time_s" in r
-                                            else "")
-
     for k, text in labels.items():
         row(f"``auvctl simulate paper-case2``, {text}, wall (CPU) [s]",
-            [wall_cpu(t["cli_simulate"][k]) for t in trees])
+            [cell(t["cli_simulate"][k], 1) for t in trees])
     for key, text in (("campaign", "campaign ``horizontal-faults``, 100 runs, 2 workers"),
                       ("report_quick", "``auvctl report --quick``"),
                       ("report_full", "``make demo`` (full report)")):
         if any(key in t for t in trees):
-            row(f"{text}, wall (CPU) [s]", [wall_cpu(t[key]) if key in t else "not run"
-                                            for t in trees])
+            # Wall time only: the workers fork from a server process whose CPU time the
+            # parent's rusage does not see.
+            row(f"{text}, wall [s]", [f"{t[key]['wall_time_s']:.1f}" if key in t
+                                      else "not run" for t in trees])
             row(f"{text}, peak memory [MB]", [f"{t[key]['peak_rss_MB']:.0f}" if key in t
                                               else "not run" for t in trees])
     for t in trees:
