@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import time
@@ -62,18 +63,19 @@ def main() -> None:
         repeat = 1 if name == "qp" else args.repeat
         wall, res = _time_run(scen, alloc, repeat)
         results[name] = res
-        alloc_time = float(np.sum(res.solve_time))
+        timed = res.solve_time[np.isfinite(res.solve_time)]  # NaN: allocated in compiled code
+        alloc_time = float(np.sum(timed)) if timed.size else math.nan
         rows.append({
             "allocator": name, "wall_time_s": wall,
             "real_time_factor": case2.duration / wall,
             "per_control_step_us": 1e6 * wall / steps,
-            "allocation_share": alloc_time / res.wall_time_s,
+            "allocation_share": alloc_time / res.wall_time_s if timed.size else None,
             "runs": repeat,
         })
         print(f"Case 2, {name:11s}: {wall:6.3f} s wall, real-time factor "
               f"{case2.duration / wall:6.0f}, {1e6 * wall / steps:6.1f} us per control step "
-              f"({100 * alloc_time / res.wall_time_s:.0f} % of it reported by the "
-              "allocator as its solve time)")
+              + (f"({100 * alloc_time / res.wall_time_s:.0f} % of it reported by the "
+                 "allocator as its solve time)" if timed.size else "(allocation compiled)"))
 
     # Step halving on the whole mission: 0.05 s -> 0.025 s vehicle step.
     fine = load_scenario("paper-case2", ["simulation.substeps=4"]).run()
@@ -125,7 +127,8 @@ def main() -> None:
     for r in rows:
         lines += [f"   * - ``{r['allocator']}``", f"     - {r['wall_time_s']:.2f}",
                   f"     - {r['real_time_factor']:.0f}", f"     - {r['per_control_step_us']:.0f}",
-                  f"     - {100 * r['allocation_share']:.0f} %"]
+                  f"     - {100 * r['allocation_share']:.0f} %"
+                  if r["allocation_share"] is not None else "     - compiled"]
     lines += ["", f"Halving the vehicle step (``substeps`` 2 to 4) moves the positions by at "
               f"most {d_pos:.2g} m and the angles by {d_ang:.2g} rad over the 500 s mission."]
     if "solve_ivp" in record:

@@ -108,7 +108,8 @@ SIGNALS: dict[str, Signal] = {
                            "thruster"),
     "energy": Signal("J", "electrical energy drawn since the start, integral of sum V i_a",
                      "time"),
-    "solve_time": Signal("s", "wall time of the allocation at t_k", "time"),
+    "solve_time": Signal("s", "wall time of the allocation at t_k (NaN where it ran inside "
+                         "the compiled loop)", "time"),
 }
 
 _CSV_NAMES = {
@@ -542,10 +543,12 @@ class SimulationResult:
         with atomic_write(path, newline="") as fh:
             w = csv.writer(fh)
             w.writerow(cols.keys())
-            data = list(cols.values())
-            for k in range(len(self.t)):
-                w.writerow([(f"{c[k]:.9g}" if c.dtype.kind == "f" else
-                             (int(c[k]) if c.dtype.kind == "b" else c[k])) for c in data])
+            # Column by column on Python scalars (tolist), then row by row: the same text as
+            # formatting each numpy scalar, several times faster.
+            data = [[f"{x:.9g}" for x in c.tolist()] if c.dtype.kind == "f" else
+                    [int(x) for x in c.tolist()] if c.dtype.kind == "b" else c.tolist()
+                    for c in cols.values()]
+            w.writerows(zip(*data, strict=True))
         return path
 
 

@@ -3,9 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import time
+from typing import TextIO
 
 from ._common import add_out_argument, prepare_out_dir
+
+#: Least time between two progress lines of one study when stderr is not a terminal [s].
+LINE_INTERVAL_S = 3.0
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -17,7 +23,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "report into the folder OUT: OUT/index.html with captioned figures and tables, "
         "and one subfolder per study with its figures (PNG, SVG) and tables (CSV, "
         "Markdown). The folder is self-contained: it links only to its own files and "
-        "opens offline once copied anywhere.",
+        "opens offline once copied anywhere. Progress (the running study and its runs or "
+        "cases) goes to stderr: a bar on a terminal, one line every few seconds otherwise "
+        "(a log file).",
     )
     add_out_argument(p, "out/report")
     p.add_argument("--quick", action="store_true",
@@ -25,12 +33,64 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--only", metavar="STUDY", action="append",
                    help="run only this study (repeatable); see --list")
     p.add_argument("--list", action="store_true", help="list the studies and exit")
+    p.add_argument("--workers", type=int, metavar="N", default=None,
+                   help="studies run at once, each in its own process (default: one per "
+                        "CPU; 1 runs them one after the other in this process)")
     p.set_defaults(func=run)
 
 
-def run(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
+class _Lines:
+    """Progress as plain lines (for a log file): each study's start and end, and its inner
+    progress at most every :data:`LINE_INTERVAL_S` seconds."""
 
+    def __init__(self, keys: list[str], stream: TextIO) -> None:
+        self.keys = keys
+        self.stream = stream
+        self.t0 = time.perf_counter()
+        self.started: dict[str, float] = {}
+        self.last: dict[str, float] = {}
+
+    def _line(self, key: str, text: str) -> None:
+        now = time.perf_counter()
+        i = self.keys.index(key) + 1 if key in self.keys else 0
+        print(f"report [{i}/{len(self.keys)}] {key} ({now - self.started.get(key, now):.0f} s; "
+              f"{now - self.t0:.0f} s in all): {text}", file=self.stream, flush=True)
+        self.last[key] = now
+
+    def step(self, key: str, message: str) -> None:
+        if message == "started":
+            self.started[key] = time.perf_counter()
+            self._line(key, "started")
+        elif time.perf_counter() - self.last.get(key, 0.0) >= LINE_INTERVAL_S:
+            self._line(key, message)
+
+    def done(self, key: str) -> None:
+        self._line(key, "done")
+
+    def close(self) -> None:
+        pass
+
+
+class _Bar:
+    """Progress as a bar over the studies, its label the running study and its message."""
+
+    def __init__(self, keys: list[str], stream: TextIO) -> None:
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=len(keys), desc="report", unit="study", file=stream)
+
+    def step(self, key: str, message: str) -> None:
+        self.bar.set_postfix_str(f"{key}: {message}", refresh=True)
+
+    def done(self, key: str) -> None:
+        self.bar.set_postfix_str(f"{key} done", refresh=False)
+        self.bar.update(1)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def run(args: argparse.Namespace) -> int:
     from ..exceptions import InputError
     from ..report import build_report
     from ..studies import STUDIES
@@ -43,16 +103,15 @@ def run(args: argparse.Namespace) -> int:
     unknown = [k for k in keys if k not in STUDIES]
     if unknown:
         raise InputError(f"unknown study {unknown[0]!r}; known: {', '.join(STUDIES)}")
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers: expected at least 1, got {args.workers}")
     out = prepare_out_dir(args.out, ["index.html"], args.overwrite)
-    bar = tqdm(total=len(keys), desc="report", unit="study", file=sys.stderr,
-               disable=None)
-
-    def progress(key: str) -> None:
-        bar.set_postfix_str(f"{key} done")
-        bar.update(1)
-
-    outcome = build_report(out, quick=args.quick, studies=keys, progress=progress)
-    bar.close()
+    shown = (_Bar if sys.stderr.isatty() else _Lines)(keys, sys.stderr)
+    try:
+        outcome = build_report(out, quick=args.quick, studies=keys, progress=shown.done,
+                               on_step=shown.step, workers=args.workers or os.cpu_count() or 1)
+    finally:
+        shown.close()
     print(f"wrote {outcome.index} ({len(outcome.results)} studies, "
           f"{outcome.wall_time_s:.0f} s)")
     if outcome.failures:
