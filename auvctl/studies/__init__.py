@@ -20,6 +20,7 @@ from typing import Protocol
 from ..tables import Table
 
 __all__ = ["FigureOut", "TableOut", "Comparison", "StudyResult", "STUDIES", "load_study",
+           "count_runs",
            "Study"]
 
 
@@ -152,3 +153,27 @@ def load_study(key: str) -> Study:
     if key not in STUDIES:
         raise KeyError(f"unknown study {key!r}; known: {', '.join(STUDIES)}")
     return importlib.import_module(f"{__name__}.{key}")  # type: ignore[return-value]
+
+
+def count_runs(progress: Callable[[str], None] | None, name: str, total: int
+               ) -> Callable[[dict], None] | None:
+    """An ``on_row`` callback for a campaign that reports ``"name: done/total runs"``.
+
+    Parameters
+    ----------
+    progress : callable or None
+        A study's ``progress`` argument; ``None`` gives ``None`` (no reporting).
+    name : str
+        What to call the campaign in the message.
+    total : int
+        Number of runs in it.
+    """
+    if progress is None:
+        return None
+    done = [0]
+
+    def on_row(_row: dict) -> None:
+        done[0] += 1
+        progress(f"{name}: {done[0]}/{total} runs")
+
+    return on_row

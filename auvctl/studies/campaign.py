@@ -26,7 +26,7 @@ from ..config import read_toml, resolve_file
 from ..plotting._style import save_figure
 from ..plotting.campaign import campaign_error_plot, success_delay_plot
 from ..tables import Table
-from . import FigureOut, StudyResult, TableOut
+from . import FigureOut, StudyResult, TableOut, count_runs
 
 __all__ = ["TITLE", "run", "detector_summary"]
 
@@ -93,20 +93,6 @@ def detector_summary(rows: list[dict]) -> Table:
     return table
 
 
-def _runner(progress: Callable[[str], None] | None, name: str, total: int
-            ) -> Callable[[dict], None] | None:
-    """An ``on_row`` callback that reports ``name: done/total runs`` to ``progress``."""
-    if progress is None:
-        return None
-    done = [0]
-
-    def on_row(_row: dict) -> None:
-        done[0] += 1
-        progress(f"{name}: {done[0]}/{total} runs")
-
-    return on_row
-
-
 def run(out: Path, quick: bool = False,
         progress: Callable[[str], None] | None = None) -> StudyResult:
     """Run the three campaigns into subfolders of ``out`` and summarise them.
@@ -136,7 +122,7 @@ def run(out: Path, quick: bool = False,
     # 1. Every single and double horizontal fault, pinv against the QP.
     hf = _load("horizontal-faults", quick)
     r1 = run_campaign(hf, out / hf.name, overwrite=True,
-                      on_row=_runner(progress, hf.name, len(hf)))
+                      on_row=count_runs(progress, hf.name, len(hf)))
     ax = campaign_error_plot(errors_by_fault_set(r1.rows), limit=hf.runs[0].success["max_error"])
     save_figure(ax.figure, out / "max_error_by_fault_set")
     allocs = sorted({r["allocator"] for r in r1.rows})
@@ -163,7 +149,7 @@ def run(out: Path, quick: bool = False,
     # 2. Success rate against the detection delay.
     dd = _load("detection-delay", quick)
     r2 = run_campaign(dd, out / dd.name, overwrite=True,
-                      on_row=_runner(progress, dd.name, len(dd)))
+                      on_row=count_runs(progress, dd.name, len(dd)))
     save_figure(success_delay_plot(success_by_delay(r2.rows)), out / "success_vs_delay")
     res.figures.append(FigureOut(
         "success_vs_delay",
@@ -187,7 +173,7 @@ def run(out: Path, quick: bool = False,
     # 3. The detector in the loop against the oracle.
     dc = _load("detector-closed-loop", quick)
     r3 = run_campaign(dc, out / dc.name, overwrite=True,
-                      on_row=_runner(progress, dc.name, len(dc)))
+                      on_row=count_runs(progress, dc.name, len(dc)))
     t3 = detector_summary(r3.rows)
     t3.save(out / "detector_closed_loop_summary")
     res.tables.append(TableOut("detector_closed_loop_summary", t3))

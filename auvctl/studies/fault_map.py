@@ -3,6 +3,7 @@ AUV and of the BlueROV2 Heavy, flown with each strategy."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 from ..campaign import parse_campaign, run_campaign
@@ -15,7 +16,7 @@ from ..plotting.fault_tolerance import fault_map_plot
 from ..scenario import load_scenario
 from ..strategy import STRATEGIES
 from ..tables import Table
-from . import FigureOut, StudyResult, TableOut
+from . import FigureOut, StudyResult, TableOut, count_runs
 
 __all__ = ["TITLE", "run", "CAMPAIGNS", "map_table"]
 
@@ -82,7 +83,8 @@ def _gains_table() -> Table:
                  rows=rows)
 
 
-def run(out: Path, quick: bool = False) -> StudyResult:
+def run(out: Path, quick: bool = False,
+        progress: Callable[[str], None] | None = None) -> StudyResult:
     """Run both map campaigns and draw the heat maps.
 
     Parameters
@@ -91,6 +93,8 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         Folder to write into (exists).
     quick : bool, default False
         One fault set per vehicle (T1 and T4) instead of 21 and 36.
+    progress : callable, optional
+        Called with ``"<campaign>: done/total runs"`` after each run.
 
     Returns
     -------
@@ -116,7 +120,8 @@ def run(out: Path, quick: bool = False) -> StudyResult:
                              "kinds": doc["faults"]["kinds"]}
         camp = parse_campaign(doc, path.name + (" (quick)" if quick else ""), path.parent,
                               str(path))
-        res = run_campaign(camp, out / name, overwrite=True)
+        res = run_campaign(camp, out / name, overwrite=True,
+                           on_row=count_runs(progress, name, len(camp)))
         rows = list(res.rows)
         vehicle = "paper's AUV" if name.endswith("paper") else "BlueROV2 Heavy"
         fig = fault_map_plot(rows, strategies, title=f"{vehicle}: {camp.description}")

@@ -4,6 +4,7 @@ strategy that keeps the mission (prioritised allocation and fault-aware guidance
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +22,7 @@ from ..plotting.fault_tolerance import heading_profile_plot, sweep_tradeoff_plot
 from ..results import SimulationResult
 from ..scenario import load_scenario
 from ..tables import Table
-from . import Comparison, FigureOut, StudyResult, TableOut
+from . import Comparison, FigureOut, StudyResult, TableOut, count_runs
 
 __all__ = ["TITLE", "run", "settled_mask", "ROBUSTNESS"]
 
@@ -127,7 +128,8 @@ def _prioritized_vs_weighted(out: Path, quick: bool) -> TableOut:
     return TableOut("prioritized_vs_weighted", table)
 
 
-def run(out: Path, quick: bool = False) -> StudyResult:
+def run(out: Path, quick: bool = False,
+        progress: Callable[[str], None] | None = None) -> StudyResult:
     """Envelopes, the Case 2 sweep, the fault-aware strategy and its robustness.
 
     Parameters
@@ -137,6 +139,8 @@ def run(out: Path, quick: bool = False) -> StudyResult:
     quick : bool, default False
         Three settings of the sweep instead of fourteen, one robustness case instead of
         four, fewer demands in the allocation comparison.
+    progress : callable, optional
+        Called with a short message as each part starts, and after each sweep run.
 
     Returns
     -------
@@ -154,6 +158,8 @@ def run(out: Path, quick: bool = False) -> StudyResult:
     env = load_paper_envelopes()
 
     # -- 1. envelopes --------------------------------------------------------------------
+    if progress is not None:
+        progress('envelopes: Cases 1, 2 and the fault-aware run')
     c1 = load_scenario("paper-case1").run()
     c2 = load_scenario("paper-case2").run()
     ftc_scenario = load_scenario("paper-case2-ftc")
@@ -180,6 +186,8 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         f"{psi2['ratio']:.0f} times the paper's axis range; see the sweep below for why."))
 
     # -- 2. the fault-aware strategy, and its robustness -----------------------------------
+    if progress is not None:
+        progress('fault-aware strategy and its robustness')
     m = ftc.metrics()
     g_nom = ftc_scenario.make_guidance()
     settled = settled_mask(ftc, g_nom, 200.0)
@@ -242,13 +250,16 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         f"{diff:.1e}", "--", "target <= 1e-9: the strategy does nothing without a fault"))
 
     # -- 3. the sweep -------------------------------------------------------------------------
+    if progress is not None:
+        progress('Case 2 sweep')
     path = resolve_file("campaigns", "case2-sweep")
     doc = read_toml(path)
     if quick:
         doc["axes"]["settings"] = [s for s in doc["axes"]["settings"]
                                    if s["label"] in _QUICK_SWEEP]
     camp = parse_campaign(doc, path.name, path.parent, str(path))
-    sweep = run_campaign(camp, out / "case2-sweep", overwrite=True, workers=1)
+    sweep = run_campaign(camp, out / "case2-sweep", overwrite=True, workers=1,
+                         on_row=count_runs(progress, "case2-sweep", len(camp)))
     rows = [r for r in sweep.rows if r["status"] == "ok"]
     fig = sweep_tradeoff_plot(rows, env["case2"], extra=[
         ("fault-aware strategy (heading error from its command)", m["max_abs_error_m"],
@@ -279,6 +290,8 @@ def run(out: Path, quick: bool = False) -> StudyResult:
         "Fig. 12: heading within ±0.2 rad, x, y, z within ±0.2, ±0.5, ±0.4 m."))
 
     # -- 4. prioritised vs weighted ---------------------------------------------------------
+    if progress is not None:
+        progress('prioritised vs weighted allocation')
     result.tables.append(_prioritized_vs_weighted(out, quick))
     return result
 
