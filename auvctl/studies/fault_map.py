@@ -31,34 +31,34 @@ _QUICK_SETS = {"fault-map-paper": [["T1", "T4"]],
 
 
 def map_table(rows: list[dict], strategies: list[str], caption: str) -> Table:
-    """One row per fault set: each strategy's cross-track, final error, heading, pass.
+    """One row per fault set and strategy: cross-track, final error, heading, pass.
+
+    Long format (the heat map is the matrix view of the same numbers), so the table stays
+    six columns wide whatever the number of strategies.
 
     Parameters
     ----------
     rows : list of dict
         Campaign rows.
     strategies : list of str
-        Column order.
+        Order of the strategies within each fault set.
     caption : str
     """
-    cols = ["fault set"]
-    for s in strategies:
-        cols += [f"{s}: cross-track [m]", f"{s}: final [m]", f"{s}: heading dev. [rad]",
-                 f"{s}: pass"]
     index = {(r["fault_set"], r["strategy"]): r for r in rows}
     sets = list(dict.fromkeys(r["fault_set"] for r in rows))
-    table = Table(cols, caption=caption)
+    table = Table(["fault set", "strategy", "max cross-track [m]", "final error [m]",
+                   "max heading deviation after the fault [rad]", "result"], caption=caption)
     for fs in sets:
-        cells: list = [fs]
         for s in strategies:
             r = index.get((fs, s))
-            if r is None or r["status"] != "ok":
-                cells += [None, None, None, "error" if r is not None else ""]
+            if r is None:
                 continue
-            cells += [r["max_cross_track_m"], r["final_position_error_m"],
-                      r["max_heading_deviation_after_fault_rad"],
-                      "pass" if r["success"] else "fail"]
-        table.add_row(cells)
+            if r["status"] != "ok":
+                table.add_row([fs, s, None, None, None, "error"])
+                continue
+            table.add_row([fs, s, r["max_cross_track_m"], r["final_position_error_m"],
+                           r["max_heading_deviation_after_fault_rad"],
+                           "pass" if r["success"] else "fail"])
     return table
 
 
