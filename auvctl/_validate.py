@@ -12,6 +12,48 @@ from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import InputError
 
+#: Largest number of random samples (demands, draws) one call accepts. A sample of 6
+#: numbers drawn by rejection costs about 1 kB of intermediate arrays, so 1e6 samples stay
+#: near 1 GB; more is a mistake in a count rather than a study (the paper's tables use 1e3).
+MAX_SAMPLES = 1_000_000
+
+
+def as_count(value: object, name: str, maximum: int = MAX_SAMPLES) -> int:
+    """Return ``value`` as an integer in ``[0, maximum]``.
+
+    Parameters
+    ----------
+    value : object
+        The count to check (an ``int``; a ``bool`` or a float is refused).
+    name : str
+        Name used in the error message, e.g. ``"n_samples"``.
+    maximum : int, default MAX_SAMPLES
+        Largest accepted value.
+
+    Raises
+    ------
+    InputError
+        If ``value`` is not an integer in range.
+    """
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise InputError(f"{name}: expected a whole number, got {value!r}")
+    if not 0 <= int(value) <= maximum:
+        raise InputError(f"{name}: expected a count in [0, {maximum}], got {value}")
+    return int(value)
+
+
+def make_rng(seed: object, name: str = "seed") -> np.random.Generator:
+    """A :func:`numpy.random.default_rng` for ``seed``, a non-negative integer.
+
+    Raises
+    ------
+    InputError
+        If ``seed`` is not a non-negative integer (numpy refuses negative seeds).
+    """
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InputError(f"{name}: expected a non-negative integer, got {seed!r}")
+    return np.random.default_rng(int(seed))
+
 
 def as_vector(value: ArrayLike, length: int | None, name: str) -> NDArray[np.float64]:
     """Return ``value`` as a finite 1-D float array of ``length`` elements.

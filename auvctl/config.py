@@ -22,7 +22,8 @@ from numpy.typing import NDArray
 
 from .exceptions import ParameterError
 
-__all__ = ["TableReader", "read_toml", "MISSING", "builtin_names", "resolve_file"]
+__all__ = ["TableReader", "read_toml", "parse_toml_text", "MISSING", "MAX_NESTING",
+           "builtin_names", "resolve_file"]
 
 
 class _Missing:
@@ -79,31 +80,103 @@ def resolve_file(kind: str, name_or_path: str | Path) -> Path:
     return path
 
 
+#: Deepest nesting of tables and arrays accepted in a configuration file. The shipped files
+#: nest at most 3 deep (``path.waypoints``: a table holding a list of lists); 32 leaves room
+#: for any real file and keeps recursive readers (copying, JSON) far from Python's limit.
+MAX_NESTING = 32
+
+
+def _nesting_depth(value: Any) -> int:
+    """Deepest nesting of dicts and lists in ``value`` (0 for a scalar), without recursion."""
+    deepest = 0
+    stack = [(value, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if isinstance(node, dict):
+            children = node.values()
+        elif isinstance(node, list):
+            children = node
+        else:
+            deepest = max(deepest, depth)
+            continue
+        deepest = max(deepest, depth + 1)
+        if depth + 1 <= MAX_NESTING:
+            stack.extend((child, depth + 1) for child in children)
+    return deepest
+
+
 def read_toml(path: str | Path) -> dict[str, Any]:
-    """Read a TOML file, turning I/O and syntax errors into :class:`ParameterError`.
+    """Read a TOML file, turning I/O, encoding and syntax errors into :class:`ParameterError`.
 
     Parameters
     ----------
     path : str or pathlib.Path
-        File to read.
+        File to read: UTF-8 text, as the TOML specification requires.
+
+    Returns
+    -------
+    dict
+        The parsed document.
+
+    Raises
+    ------
+    ParameterError
+        If the file is missing, unreadable, not UTF-8, not valid TOML, or nested more than
+        :data:`MAX_NESTING` deep.
+    """
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError as exc:
+        raise ParameterError(f"{path}: no such file") from exc
+    except IsADirectoryError as exc:
+        raise ParameterError(f"{path}: is a directory, expected a TOML file") from exc
+    except OSError as exc:
+        raise ParameterError(f"{path}: cannot be read: {exc.strerror or exc}") from exc
+    return parse_toml_text(raw, str(path))
+
+
+def parse_toml_text(raw: bytes | str, source: str) -> dict[str, Any]:
+    """Parse TOML text (bytes must be UTF-8), with the checks of :func:`read_toml`.
+
+    Parameters
+    ----------
+    raw : bytes or str
+        The document.
+    source : str
+        Name used in error messages (usually the file name).
 
     Returns
     -------
     dict
         The parsed document.
     """
-    path = Path(path)
+    if isinstance(raw, bytes):
+        if raw[:2] in (b"\xff\xfe", b"\xfe\xff") or raw[:4] in (b"\xff\xfe\x00\x00",
+                                                            b"\x00\x00\xfe\xff"):
+            raise ParameterError(f"{source}: the file is UTF-16 or UTF-32 text; expected "
+                                 "UTF-8 (TOML files are UTF-8; re-save it as UTF-8)")
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            line = raw[: exc.start].count(b"\n") + 1
+            raise ParameterError(
+                f"{source}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at line {line}); "
+                "expected a UTF-8 TOML file (re-save it as UTF-8)") from exc
+    else:
+        text = raw
+    text = text.removeprefix("\ufeff")  # a UTF-8 byte-order mark is harmless
     try:
-        with path.open("rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError as exc:
-        raise ParameterError(f"{path}: no such file") from exc
-    except IsADirectoryError as exc:
-        raise ParameterError(f"{path}: is a directory, expected a TOML file") from exc
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{path}: not valid TOML: {exc}") from exc
-    except OSError as exc:
-        raise ParameterError(f"{path}: cannot be read: {exc.strerror}") from exc
+        raise ParameterError(f"{source}: not valid TOML: {exc}") from exc
+    except RecursionError as exc:
+        raise ParameterError(f"{source}: tables or arrays nested too deeply; expected at "
+                             f"most {MAX_NESTING} levels") from exc
+    if _nesting_depth(data) > MAX_NESTING:
+        raise ParameterError(f"{source}: tables or arrays nested too deeply; expected at "
+                             f"most {MAX_NESTING} levels")
+    return data
 
 
 def _describe(value: Any) -> str:

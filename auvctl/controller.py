@@ -42,11 +42,19 @@ from .exceptions import ParameterError
 __all__ = [
     "ControllerGains",
     "ControllerOutput",
+    "GAIN_RANGE",
     "control_law",
     "control_law_detailed",
     "linear_gains",
     "wrap_angle",
 ]
+
+
+#: Range accepted for every gain and limit of :class:`ControllerGains` (SI units). The
+#: paper's gains are 0.5 and 1000; nine orders of magnitude either side of 1 cover any
+#: tuning, while a gain such as 1e200 cannot be meant (it is a typo for an exponent) and
+#: would drive the force demand and its products with the state towards overflow.
+GAIN_RANGE: tuple[float, float] = (1e-9, 1e9)
 
 
 @dataclass(frozen=True)
@@ -80,7 +88,7 @@ class ControllerGains:
     Raises
     ------
     ParameterError
-        If any value is not a positive finite number.
+        If any value is not a number within :data:`GAIN_RANGE`.
     """
 
     k_rho: float = 0.5
@@ -95,9 +103,10 @@ class ControllerGains:
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
                 raise ParameterError(f"controller.{f.name}: expected a number, got {value!r}")
-            if not math.isfinite(value) or value <= 0:
-                raise ParameterError(f"controller.{f.name}: expected a positive finite "
-                                     f"number, got {value!r}")
+            if not math.isfinite(value) or not GAIN_RANGE[0] <= value <= GAIN_RANGE[1]:
+                raise ParameterError(
+                    f"controller.{f.name}: expected a positive number in "
+                    f"[{GAIN_RANGE[0]:g}, {GAIN_RANGE[1]:g}] (SI units), got {value!r}")
             object.__setattr__(self, f.name, float(value))
 
 
@@ -176,25 +185,29 @@ def control_law_detailed(
     nu = np.asarray(nu, dtype=float)
     eta_ref = np.asarray(eta_ref, dtype=float)
     R = _rotation(eta[3], eta[4], eta[5])
-    # Eq. 19: translational loop in NED.
-    v_r = gains.k_rho * (eta_ref[:3] - eta[:3])
-    norm = math.sqrt(float(v_r @ v_r))
-    limited = norm > gains.v_max
-    if limited:
-        v_r = v_r * (gains.v_max / norm)
+    # Eq. 19: translational loop in NED. The saturation is written so that it cannot
+    # overflow: the limit is decided on k_rho |e| (inf compares correctly in Python floats)
+    # and the limited velocity is built from the error's direction, e / |e| (math.hypot
+    # does not overflow), never from k_rho e, which a huge gain would turn into inf / inf.
+    e_pos = eta_ref[:3] - eta[:3]
+    e_norm = math.hypot(float(e_pos[0]), float(e_pos[1]), float(e_pos[2]))
+    limited = gains.k_rho * e_norm > gains.v_max
+    v_r = e_pos * (gains.v_max / e_norm) if limited else gains.k_rho * e_pos
     F = gains.k_v * (v_r - R @ nu[:3])
-    # Eq. 20: rotational loop, pitch and yaw.
-    e_theta = eta_ref[4] - eta[4]
-    e_psi = float(wrap_angle(eta_ref[5] - eta[5]))
-    w_raw = gains.k_theta * np.array([e_theta, e_psi])
-    w_r = np.clip(w_raw, -gains.w_max, gains.w_max)
+    # Eq. 20: rotational loop, pitch and yaw; each rate limited before it can overflow
+    # (|e| <= pi for yaw; pitch is bounded by the simulation's max_pitch).
+    e_rot = (float(eta_ref[4] - eta[4]), float(wrap_angle(eta_ref[5] - eta[5])))
+    w_list = [math.copysign(gains.w_max, e) if gains.k_theta * abs(e) > gains.w_max
+              else gains.k_theta * e for e in e_rot]
+    rate_limited = np.array([gains.k_theta * abs(e) > gains.w_max for e in e_rot])
+    w_r = np.array(w_list)
     moments = gains.k_w * (w_r - nu[4:6])
     tau = np.empty(6)
     tau[:3] = R.T @ F
     tau[3] = 0.0
     tau[4:] = moments
     return ControllerOutput(tau=tau, v_r=v_r, w_r=w_r, F_ned=F, velocity_limited=bool(limited),
-                            rate_limited=np.abs(w_raw) > gains.w_max)
+                            rate_limited=rate_limited)
 
 
 def control_law(

@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._validate import as_count, make_rng
 from ..health import ThrusterHealth
 from ..params import Vehicle
 from ..vehicle import DOF_NAMES, configuration_matrix
@@ -176,6 +177,7 @@ class AttainableSet:
         max_rounds : int, default 200
             Give up after this many batches (returns what was accepted).
         """
+        n = as_count(n, "n (number of samples)")
         half = np.sum(np.abs(self.generators), axis=1)
         out: list[NDArray[np.float64]] = []
         got = 0
@@ -408,6 +410,8 @@ def attainable_metrics(
     -------
     AttainableMetrics
     """
+    n_samples = as_count(n_samples, "n_samples")
+    rng = make_rng(seed)
     if pinv is None:
         pinv = PseudoInverseAllocator(vehicle)
     B = configuration_matrix(vehicle.thrusters)
@@ -432,7 +436,6 @@ def attainable_metrics(
         radius = 0.0
     share, se = float("nan"), float("nan")
     if n_samples > 0:
-        rng = np.random.default_rng(seed)
         taus = A.sample(n_samples, rng)
         res = pinv.allocate_batch(taus, health).residual
         met = np.max(np.abs(res), axis=1) <= MET_TOL * (1.0 + np.max(np.abs(taus), axis=1))

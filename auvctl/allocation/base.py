@@ -70,6 +70,8 @@ __all__ = [
     "STATUSES",
     "MET_TOL",
     "RANGE_TOL",
+    "NEGLIGIBLE_BOUND",
+    "WEIGHT_RANGE",
     "Status",
 ]
 
@@ -87,6 +89,17 @@ MET_TOL = 1e-6
 RANGE_TOL = 1e-9
 #: A thruster counts as saturated when within this share of its bound [-].
 SAT_TOL = 1e-7
+#: A working thruster whose thrust bound is at most this share of the strongest thruster's
+#: healthy bound is allocated nothing (it counts as not working): at 1e-6 it could add less
+#: than a micronewton per newton of the others, and a smaller scale makes the QP singular.
+NEGLIGIBLE_BOUND = 1e-6
+#: Range of a thrust or DOF weight [-]. Weights are relative, so only their ratios
+#: matter; nine orders of magnitude either side of 1 give any priority, while squares of
+#: larger ratios overflow the QP's matrices or drown the other terms in round-off.
+WEIGHT_RANGE: tuple[float, float] = (1e-9, 1e9)
+#: Above this demand magnitude [N, N m] the solve runs with floating-point overflow
+#: silenced and its thrusts are checked; 1e150 keeps every square below the float range.
+_TAU_SAFE = 1e150
 
 _TWO_PI = 2.0 * np.pi
 
@@ -319,6 +332,25 @@ class AllocationSetup:
         V_cap = np.minimum(health.V_limit, V_max)
         _, T_max_nominal = thrust_bounds(p, V_cap)
         ub = np.where(self.working, health.effectiveness * T_max_nominal, 0.0)
+        if not np.all(np.isfinite(ub)):
+            raise AllocationError(
+                f"thrust bounds of {allocator.vehicle.name!r} are not finite "
+                f"({np.asarray(ub).tolist()} N); expected finite thruster parameters")
+        # A thruster whose bound is a negligible share of the strongest thruster's healthy
+        # bound (a voltage limit or effectiveness near 0) cannot contribute; treating it as
+        # working would leave its column of the scaled QP at zero and its Hessian singular.
+        T_strongest = float(np.max(thrust_bounds(p)[1]))
+        negligible = self.working & (ub <= NEGLIGIBLE_BOUND * T_strongest)
+        if np.any(negligible):
+            self.working = self.working & ~negligible
+            self.idx = np.flatnonzero(self.working)
+            ub = np.where(self.working, ub, 0.0)
+        if not np.any(self.working):
+            raise AllocationError(
+                f"no thruster of {allocator.vehicle.name!r} can deliver thrust "
+                f"({health.describe(self.names)}; every bound is below "
+                f"{NEGLIGIBLE_BOUND:g} of the strongest thruster's); no thrust can be allocated")
+        self.negligible = negligible
         self.ub = ub
         self.lb = -ub
         self.B = allocator.B * self.working
@@ -359,8 +391,12 @@ class AllocationSetup:
 
     def describe_failed(self) -> str:
         """Names of the failed thrusters, e.g. ``"T1, T2 failed"``."""
-        bad = [self.names[i] for i in np.flatnonzero(~self.working)]
-        return (", ".join(bad) + " failed") if bad else "no thruster failed"
+        bad = [self.names[i] for i in np.flatnonzero(~self.working & ~self.negligible)]
+        weak = [self.names[i] for i in np.flatnonzero(self.negligible)]
+        parts = [", ".join(bad) + " failed"] if bad else []
+        if weak:
+            parts.append(", ".join(weak) + " without usable thrust (bound near 0)")
+        return "; ".join(parts) if parts else "no thruster failed"
 
     def unreachable(self, tau: NDArray[np.float64]) -> NDArray[np.float64]:
         """The component of ``tau`` [N, N m] the working thrusters cannot produce (6,)."""
@@ -388,13 +424,15 @@ class AllocationSetup:
         status, message : str
         """
         # Hot path (every simulation step reads the status): few, cheap numpy calls.
+        # Everything is compared relative to ``scale`` so that no square can overflow, even
+        # for a demand near the largest float.
         scale = 1.0 + float(abs(tau).max())
         if self.rank < 6:
-            out = self._left_null_T @ tau
-            if float(out @ out) > (RANGE_TOL * scale) ** 2:
+            out = self._left_null_T @ (tau / scale)
+            if float(out @ out) > RANGE_TOL * RANGE_TOL:
                 u = self.left_null @ out
-                dofs = [f"{DOF_NAMES[j]} ({u[j]:+.4g})" for j in range(6)
-                        if abs(u[j]) > RANGE_TOL * scale]
+                dofs = [f"{DOF_NAMES[j]} ({u[j] * scale:+.4g})" for j in range(6)
+                        if abs(u[j]) > RANGE_TOL]
                 why = []
                 if self.lost_dofs:
                     why.append("lost: " + ", ".join(self.lost_dofs))
@@ -450,11 +488,13 @@ class Allocator(ABC):
         if dof_weights is None:
             w = np.ones(6)
         else:
-            w = np.asarray(dof_weights, dtype=float)
-            if w.shape != (6,) or not np.all(np.isfinite(w)) or np.any(w < 0):
+            w = _as_weights(dof_weights, "dof_weights")
+            if (w.shape != (6,) or np.any(w < 0) or np.any(w > WEIGHT_RANGE[1])
+                    or np.any((w > 0) & (w < WEIGHT_RANGE[0])) or not np.any(w > 0)):
                 raise InputError(
-                    f"dof_weights: expected 6 finite non-negative weights for X, Y, Z, K, M, N, "
-                    f"got {np.asarray(dof_weights).tolist()}"
+                    f"dof_weights: expected 6 weights for X, Y, Z, K, M, N, each 0 or in "
+                    f"[{WEIGHT_RANGE[0]:g}, {WEIGHT_RANGE[1]:g}] and not all 0, got "
+                    f"{np.asarray(dof_weights).tolist()}"
                 )
         self.dof_weights = w
         self.healthy_state = ThrusterHealth.healthy(vehicle)
@@ -472,11 +512,13 @@ class Allocator(ABC):
         """
         if weights is None:
             return np.ones(self.m)
-        w = np.asarray(weights, dtype=float)
-        if w.shape != (self.m,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
+        w = _as_weights(weights, "weights")
+        if (w.shape != (self.m,) or np.any(w < WEIGHT_RANGE[0])
+                or np.any(w > WEIGHT_RANGE[1])):
             raise InputError(
-                f"weights: expected {self.m} finite positive thrust weights (one per "
-                f"thruster, Eq. 18), got {np.asarray(weights).tolist()}"
+                f"weights: expected {self.m} thrust weights (one per thruster, Eq. 18), each "
+                f"in [{WEIGHT_RANGE[0]:g}, {WEIGHT_RANGE[1]:g}], got "
+                f"{np.asarray(weights).tolist()}"
             )
         return w
 
@@ -559,6 +601,31 @@ class Allocator(ABC):
         return thrust, [o[1] for o in out], [o[2] for o in out], [o[3] for o in out]
 
     # -- public API ---------------------------------------------------------------------------
+    def check(self) -> None:
+        """Try the allocator once on easy demands, so that bad options fail now, not mid-run.
+
+        Allocates zero and a small demand along every DOF (1 % of the smallest healthy
+        thrust bound) for the healthy vehicle. Solver settings that the constructor cannot
+        judge (a solver option the solver rejects, an iteration limit too small to solve
+        anything) show up as a fallback or an error on these trivial problems.
+
+        Raises
+        ------
+        InputError
+            If a trial allocation falls back, is not finite or raises; the message names
+            the method and what the solver said.
+        """
+        small = 0.01 * float(np.min(self.setup(None).ub[self.setup(None).working]))
+        for tau in (np.zeros(6), *(small * row for row in np.eye(6))):
+            try:
+                r = self.allocate(tau)
+            except AllocationError as exc:
+                raise InputError(f"{self.method}: its options fail on an easy demand "
+                                 f"{tau.tolist()} [N, N m]: {exc}") from exc
+            if r.status in ("fallback", "inaccurate"):
+                raise InputError(f"{self.method}: its options fail on an easy demand "
+                                 f"{tau.tolist()} [N, N m]: {r.message}")
+
     def allocate(
         self, tau: ArrayLike, health: ThrusterHealth | None = None
     ) -> AllocationResult:
@@ -585,10 +652,48 @@ class Allocator(ABC):
         t0 = time.perf_counter()
         tau = _check_tau(tau)
         s = self.setup(health)
-        thrust, status, message, solver_status = self._solve(tau, s)
+        if float(abs(tau).max()) > _TAU_SAFE:
+            with np.errstate(over="ignore", invalid="ignore"):
+                thrust, status, message, solver_status = self._solve(tau, s)
+        else:
+            thrust, status, message, solver_status = self._solve(tau, s)
         thrust = np.minimum(np.maximum(thrust, s.lb), s.ub)
+        if not np.isfinite(thrust).all():
+            thrust, status, message = self._finite_fallback(tau, s, thrust, message)
         return AllocationResult(thrust, tau, self.method, time.perf_counter() - t0, s,
                                 status, message, solver_status)
+
+    def _finite_fallback(
+        self, tau: NDArray[np.float64], s: AllocationSetup, bad: NDArray[np.float64],
+        message: str,
+    ) -> tuple[NDArray[np.float64], str, str]:
+        """Thrusts of the clipped pseudo-inverse when the method returned non-finite ones.
+
+        Computed without overflow for any finite demand: ``T = clip(c (P tau / c))`` with
+        ``c = max|tau|``, the product saturating at the bounds.
+
+        Raises
+        ------
+        AllocationError
+            If even those are not finite (the configuration matrix is not finite).
+        """
+        P = s.data.get("_fallback_P")
+        if P is None:  # (D B_J)^+ D: the unweighted Eq. 18 of the working thrusters
+            d = self.dof_weights
+            P = np.zeros((self.m, 6))
+            with np.errstate(all="ignore"):
+                P[s.idx] = np.linalg.pinv(d[:, None] * self.B[:, s.idx], rcond=1e-10) * d
+            s.data["_fallback_P"] = P
+        c = float(abs(tau).max()) or 1.0
+        with np.errstate(over="ignore", invalid="ignore"):
+            T = np.minimum(np.maximum((P @ (tau / c)) * c, s.lb), s.ub)
+        if not np.isfinite(T).all():
+            raise AllocationError(
+                f"{self.method}: no finite thrust for tau = {tau.tolist()} [N, N m]; the "
+                "configuration matrix or the thrust bounds are not finite")
+        why = (f"{self.method} returned non-finite thrusts "
+               f"({np.asarray(bad).tolist()} N); used the clipped pseudo-inverse instead")
+        return T, "fallback", (f"{message}; {why}" if message else why)
 
     def allocate_batch(
         self, taus: ArrayLike, health: ThrusterHealth | None = None
@@ -612,8 +717,13 @@ class Allocator(ABC):
         t0 = time.perf_counter()
         taus = _check_taus(taus)
         s = self.setup(health)
-        thrust, statuses, messages, solver = self._solve_batch(taus, s)
+        with np.errstate(over="ignore", invalid="ignore"):
+            thrust, statuses, messages, solver = self._solve_batch(taus, s)
         thrust = np.clip(thrust, s.lb, s.ub)
+        statuses, messages = list(statuses), list(messages)
+        for k in np.flatnonzero(~np.isfinite(thrust).all(axis=1)):
+            thrust[k], statuses[k], messages[k] = self._finite_fallback(
+                taus[k], s, thrust[k].copy(), messages[k])
         elapsed = time.perf_counter() - t0
         tau_achieved = thrust @ s.B.T
         residual = tau_achieved - taus
@@ -632,6 +742,17 @@ class Allocator(ABC):
             message=out_msg, solve_time_s=elapsed, method=self.method,
             tau=taus, solver_status=list(solver), setup=s,
         )
+
+
+def _as_weights(value: ArrayLike, name: str) -> NDArray[np.float64]:
+    """``value`` as a finite float array, else :class:`InputError`."""
+    try:
+        w = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name}: expected a list of numbers, got {value!r}") from exc
+    if not np.all(np.isfinite(w)):
+        raise InputError(f"{name}: expected finite numbers, got {w.tolist()}")
+    return w
 
 
 def _check_tau(tau: ArrayLike) -> NDArray[np.float64]:

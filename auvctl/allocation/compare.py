@@ -94,11 +94,14 @@ def attainable_demands(vehicle: Vehicle, n: int, seed: int = 0, scale: float = 1
     health : ThrusterHealth, optional
         Health state; healthy if omitted.
     """
+    from .._validate import as_count, make_rng
     from .pinv import PseudoInverseAllocator
 
+    n = as_count(n, "n (number of demands)")
+    rng = make_rng(seed)
     s = PseudoInverseAllocator(vehicle).setup(health)
     A = attainable_set(configuration_matrix(vehicle.thrusters), s.lb, s.ub)
-    return scale * A.sample(n, np.random.default_rng(seed))
+    return scale * A.sample(n, rng)
 
 
 def demand_grid(amplitude: ArrayLike, n_per_axis: int = 5) -> NDArray[np.float64]:

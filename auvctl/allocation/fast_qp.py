@@ -23,16 +23,18 @@ status ``"fallback"`` with the clipped pseudo-inverse's thrusts.
 
 from __future__ import annotations
 
+import math
 from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..exceptions import InputError
 from ..params import Vehicle
 from .base import AllocationSetup
 from .qp import DEFAULT_EPSILON, QPFormulation, _QPBase
 
-__all__ = ["FastQPAllocator", "DAQP_SETTINGS", "DAQP_EXITFLAGS"]
+__all__ = ["FastQPAllocator", "DAQP_SETTINGS", "DAQP_EXITFLAGS", "check_daqp_settings"]
 
 #: DAQP settings used (see the module docstring).
 DAQP_SETTINGS: dict[str, Any] = {"primal_tol": 1e-12, "eps_prox": 0.0, "iter_limit": 1000}
@@ -50,6 +52,54 @@ DAQP_EXITFLAGS = {
 }
 
 
+#: DAQP settings that are counts (the others are real numbers).
+_DAQP_INTEGER = ("cycle_tol", "iter_limit", "eq_reduction", "presolve")
+
+
+def check_daqp_settings(settings: object) -> dict[str, Any]:
+    """Check DAQP settings before they reach the solver.
+
+    Parameters
+    ----------
+    settings : dict
+        Setting names of DAQP (``daqp.Model().settings``) with values: integers for
+        ``cycle_tol``, ``iter_limit`` (>= 1), ``eq_reduction`` and ``presolve``, finite
+        numbers for the rest, non-negative for the tolerances (names ending in ``_tol``) and
+        ``time_limit``.
+
+    Returns
+    -------
+    dict
+        The settings, as given.
+
+    Raises
+    ------
+    InputError
+        For a value that is not a table of known settings with valid values (DAQP itself
+        ignores an unknown name and misbehaves mid-run on a bad value).
+    """
+    import daqp
+
+    if not isinstance(settings, dict):
+        raise InputError(f"settings: expected a table of DAQP settings, got {settings!r}")
+    known = daqp.Model().settings
+    for key, value in settings.items():
+        if key not in known:
+            raise InputError(f"settings: unknown DAQP setting {key!r}; expected one of "
+                             f"{', '.join(sorted(known))}")
+        if key in _DAQP_INTEGER:
+            low = 1 if key == "iter_limit" else 0
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise InputError(f"settings.{key}: expected an integer >= {low}, got "
+                                 f"{value!r}")
+        elif (isinstance(value, bool) or not isinstance(value, int | float)
+              or not math.isfinite(value)):
+            raise InputError(f"settings.{key}: expected a finite number, got {value!r}")
+        elif (key.endswith("_tol") or key == "time_limit") and value < 0:
+            raise InputError(f"settings.{key}: expected a number >= 0, got {value!r}")
+    return dict(settings)
+
+
 class FastQPAllocator(_QPBase):
     """The allocation QP solved by DAQP, set up once per health state.
 
@@ -65,7 +115,8 @@ class FastQPAllocator(_QPBase):
     regularization : {"null", "full"}, default "null"
         See :mod:`auvctl.allocation.qp`.
     settings : dict, optional
-        DAQP settings overriding :data:`DAQP_SETTINGS`.
+        DAQP settings overriding :data:`DAQP_SETTINGS` (checked by
+        :func:`check_daqp_settings`).
 
     Examples
     --------
@@ -92,8 +143,8 @@ class FastQPAllocator(_QPBase):
         settings: dict[str, Any] | None = None,
     ) -> None:
         self.settings = dict(DAQP_SETTINGS)
-        if settings:
-            self.settings.update(settings)
+        if settings is not None:
+            self.settings.update(check_daqp_settings(settings))
         super().__init__(vehicle, weights=weights, dof_weights=dof_weights, epsilon=epsilon,
                          regularization=regularization)
 

@@ -65,6 +65,8 @@ allocation -- a survey", Automatica 49 (2013), section 2.2 (least-squares QP all
 
 from __future__ import annotations
 
+import difflib
+import math
 import warnings
 from typing import Any, Literal
 
@@ -104,6 +106,43 @@ CLARABEL_RETRY: dict[str, Any] = {
     "tol_ktratio": 1e-11,
     "max_iter": 400,
 }
+
+
+def _check_clarabel_options(options: dict[str, Any], name: str) -> None:
+    """Refuse Clarabel settings the solver would reject or misread mid-run.
+
+    Each name must be a Clarabel setting, of the type of its default: true/false, a string,
+    a whole number >= 0 or a number >= 0 (``time_limit`` may be infinite).
+
+    Raises
+    ------
+    InputError
+        For an unknown setting or a value of the wrong type or sign.
+    """
+    import clarabel
+
+    defaults = clarabel.DefaultSettings()
+    known = sorted(k for k in dir(defaults) if not k.startswith("_") and k != "default")
+    for key, value in options.items():
+        if key not in known:
+            close = difflib.get_close_matches(key, known, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise InputError(f"{name}: unknown Clarabel setting {key!r}{hint}")
+        default = getattr(defaults, key)
+        where = f"{name}.{key}"
+        if isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise InputError(f"{where}: expected true or false, got {value!r}")
+        elif isinstance(default, str):
+            if not isinstance(value, str):
+                raise InputError(f"{where}: expected a string, got {value!r}")
+        elif isinstance(default, int):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise InputError(f"{where}: expected a whole number >= 0, got {value!r}")
+        elif isinstance(default, float):
+            if (isinstance(value, bool) or not isinstance(value, int | float) or value < 0
+                    or (math.isnan(value) or (math.isinf(value) and key != "time_limit"))):
+                raise InputError(f"{where}: expected a number >= 0, got {value!r}")
 
 
 class QPFormulation:
@@ -286,8 +325,10 @@ class _QPBase(Allocator):
     ) -> None:
         super().__init__(vehicle, dof_weights=dof_weights)
         w = self._check_thrust_weights(weights)
-        if not (np.isfinite(epsilon) and epsilon > 0):
-            raise InputError(f"epsilon: expected a positive regulariser weight, got {epsilon!r}")
+        if (isinstance(epsilon, bool) or not isinstance(epsilon, int | float | np.floating)
+                or not (np.isfinite(epsilon) and 0 < epsilon <= 1e6)):
+            raise InputError(f"epsilon: expected a positive regulariser weight <= 1e6, got "
+                             f"{epsilon!r}")
         if regularization not in ("null", "full"):
             raise InputError(f"regularization: expected 'null' or 'full', got "
                              f"{regularization!r}")
@@ -385,6 +426,18 @@ class QPAllocator(_QPBase):
         self.problem = cp.Problem(cp.Minimize(objective), [self._x >= -1.0, self._x <= 1.0])
         if not self.problem.is_dcp(dpp=True):  # pragma: no cover - a programming error
             raise RuntimeError("the allocation QP is not DPP; it would be rebuilt every call")
+        installed = cp.installed_solvers()
+        if not isinstance(solver, str) or solver.upper() not in installed:
+            raise InputError(f"solver: expected a cvxpy solver installed here "
+                             f"({', '.join(installed)}), got {solver!r}")
+        for name, opts in (("solver_options", solver_options), ("retry_options", retry_options)):
+            if opts is not None and (not isinstance(opts, dict)
+                                     or not all(isinstance(k, str) for k in opts)):
+                raise InputError(f"{name}: expected a table of {solver} options, got {opts!r}")
+            if opts is not None and solver.upper() == "CLARABEL":
+                _check_clarabel_options(opts, name)
+        if not isinstance(polish, bool):
+            raise InputError(f"polish: expected true or false, got {polish!r}")
         self.solver = solver
         clarabel = solver.upper() == "CLARABEL"
         if solver_options is None:
@@ -406,7 +459,8 @@ class QPAllocator(_QPBase):
                 # test suite turns warnings into errors.
                 warnings.simplefilter("ignore")
                 self.problem.solve(solver=self.solver, warm_start=True, **options)
-        except (cp.error.SolverError, ArithmeticError, ValueError) as exc:
+        except (cp.error.SolverError, ArithmeticError, ValueError, TypeError) as exc:
+            # TypeError: the solver rejects an option (e.g. an unknown Clarabel setting).
             text = str(exc).splitlines()[0] if str(exc) else ""
             return "error", None, f"{type(exc).__name__}: {text}"
         x = self._x.value

@@ -4,7 +4,9 @@ Each command module in :data:`COMMANDS` has ``register(subparsers)``, which adds
 and sets ``func`` to the handler. Heavy libraries (cvxpy, python-control, matplotlib) are
 imported inside the handlers so that ``auvctl --help`` stays fast. Every
 :class:`~auvctl.exceptions.AuvctlError` (and any ``OSError``) becomes one line on standard
-error and exit status 2; nothing prints a traceback unless ``AUVCTL_DEBUG=1`` is set.
+error and exit status 2 (as does running out of memory); any other exception is a bug in
+auvctl and becomes one line and exit status 3. Nothing prints a traceback unless
+``AUVCTL_DEBUG=1`` is set.
 """
 
 from __future__ import annotations
@@ -34,7 +36,10 @@ COMMANDS: list[str] = [
     "detect",
 ]
 
+#: Exit status for an error in the input or the run (one line on standard error).
 EXIT_ERROR = 2
+#: Exit status for an unexpected exception, which is a bug (one line on standard error).
+EXIT_INTERNAL = 3
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -73,6 +78,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"auvctl {args.command}: interrupted", file=sys.stderr)
         return 130
+    except MemoryError:
+        if os.environ.get("AUVCTL_DEBUG"):
+            raise
+        print(f"auvctl {args.command}: error: out of memory; the run is too large for this "
+              "machine (reduce its duration, rate or number of samples)", file=sys.stderr)
+        return EXIT_ERROR
+    except Exception as exc:  # noqa: BLE001 - last resort: never a traceback for a user
+        if os.environ.get("AUVCTL_DEBUG"):
+            raise
+        text = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        print(f"auvctl {args.command}: internal error: {type(exc).__name__}: {text} (a bug "
+              "in auvctl; AUVCTL_DEBUG=1 shows the traceback)", file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":  # pragma: no cover

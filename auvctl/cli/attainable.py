@@ -41,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
     stem = "attainable_xyn"
     out = prepare_out_dir(args.out, [f"{stem}.png", f"{stem}.svg", "metrics.json"],
                           args.overwrite)
-    demands = attainable_demands(vehicle, max(args.demands, 0), seed=args.seed)
+    demands = attainable_demands(vehicle, args.demands, seed=args.seed)
     demands[:, [2, 3, 4]] = 0.0  # horizontal demands, drawn in (X, Y, N)
     ax = attainable_set_plot(vehicle, health, demands if len(demands) else None)
     paths = save_figure(ax.figure, out / stem)
