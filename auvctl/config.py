@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 from .exceptions import ParameterError
 
 __all__ = ["TableReader", "read_toml", "parse_toml_text", "MISSING", "MAX_NESTING",
+           "MAX_MAGNITUDE",
            "builtin_names", "resolve_file"]
 
 
@@ -79,6 +80,12 @@ def resolve_file(kind: str, name_or_path: str | Path) -> Path:
                              f"({', '.join(names) or 'none'}) and not a .toml file")
     return path
 
+
+#: Largest magnitude of a number in a configuration file (SI units). Nothing auvctl reads
+#: is meant to be larger (1e12 s is 30,000 years; 1e12 N or kg is beyond any vehicle), and
+#: a value such as 1e200 is a mistyped exponent that would overflow the arithmetic built on
+#: it (squares, products of gains and states) instead of giving an error.
+MAX_MAGNITUDE = 1e12
 
 #: Deepest nesting of tables and arrays accepted in a configuration file. The shipped files
 #: nest at most 3 deep (``path.waypoints``: a table holding a list of lists); 32 leaves room
@@ -255,9 +262,14 @@ class TableReader:
             return value
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise self.error(key, "a number", value)
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:  # an integer beyond the float range
+            raise self.error(key, f"a number of magnitude <= {MAX_MAGNITUDE:g}", value) from None
         if not math.isfinite(value):
             raise self.error(key, "a finite number", value)
+        if abs(value) > MAX_MAGNITUDE:
+            raise self.error(key, f"a number of magnitude <= {MAX_MAGNITUDE:g}", value)
         if positive and value <= 0:
             raise self.error(key, "a positive number", value)
         if nonnegative and value < 0:
@@ -317,9 +329,14 @@ class TableReader:
             raise self.error(key, what, value)
         if any(isinstance(v, bool) or not isinstance(v, int | float) for v in value):
             raise self.error(key, what, value)
-        arr = np.asarray(value, dtype=float)
+        try:
+            arr = np.asarray(value, dtype=float)
+        except OverflowError:  # an integer beyond the float range
+            raise self.error(key, "finite numbers", value) from None
         if not np.all(np.isfinite(arr)):
             raise self.error(key, "finite numbers", value)
+        if np.any(abs(arr) > MAX_MAGNITUDE):
+            raise self.error(key, f"numbers of magnitude <= {MAX_MAGNITUDE:g}", value)
         if nonpositive and np.any(arr > 0):
             raise self.error(key, "numbers <= 0 (Fossen's sign convention)", value)
         if positive and np.any(arr <= 0):

@@ -33,6 +33,17 @@ __all__ = [
 
 _THRUSTER_MODEL_KEYS = ("Ra", "Km", "Jp", "Tnn", "Qnn", "V_max")
 
+#: Smallest value accepted for a strictly positive vehicle parameter (mass, inertia and the
+#: thruster model's Ra, Km, Jp, Tnn, Qnn, V_max), SI units. The smallest shipped value is
+#: 5e-5 (the BlueROV2's Jp); below 1e-9 a value is a mistyped exponent, and its inverse
+#: (1/Jp, 1/Ra in the rotor dynamics) would reach 1e9 and beyond.
+MIN_POSITIVE = 1e-9
+#: Largest ratio of the mass matrix's eigenvalues accepted: beyond 1e12 its inverse, used at
+#: every step of a simulation, keeps fewer than 4 significant digits in double precision.
+MAX_CONDITION = 1e12
+#: Smallest steady-state thrust at ``V_max`` accepted for a thruster [N].
+MIN_THRUST = 1e-6
+
 
 @dataclass(frozen=True)
 class Thruster:
@@ -197,8 +208,10 @@ def parse_vehicle(data: dict, source_name: str = "<vehicle>") -> Vehicle:
     description = top.string("description", "")
 
     rb = top.table("rigid_body")
-    mass = rb.number("mass", positive=True)
+    mass = rb.number("mass", positive=True, minimum=MIN_POSITIVE)
     inertia = rb.vector("inertia", 3, positive=True)
+    if np.any(inertia < MIN_POSITIVE):
+        raise rb.error("inertia", f"moments >= {MIN_POSITIVE:g} kg m^2", inertia.tolist())
     r_G = rb.vector("r_G", 3)
     r_B = rb.vector("r_B", 3)
     gravity = rb.number("gravity", 9.81, positive=True)
@@ -214,7 +227,7 @@ def parse_vehicle(data: dict, source_name: str = "<vehicle>") -> Vehicle:
     hy.finish()
 
     tm = top.table("thruster_model")
-    defaults = {k: tm.number(k, positive=True) for k in _THRUSTER_MODEL_KEYS}
+    defaults = {k: tm.number(k, positive=True, minimum=MIN_POSITIVE) for k in _THRUSTER_MODEL_KEYS}
     tm.finish()
 
     entries = top.tables("thrusters")
@@ -226,15 +239,19 @@ def parse_vehicle(data: dict, source_name: str = "<vehicle>") -> Vehicle:
         t_name = entry.string("name")
         position = entry.vector("position", 3)
         direction = entry.vector("direction", 3)
-        length = float(np.linalg.norm(direction))
+        # Normalised through its largest component, so that no square over- or underflows.
+        peak = float(np.max(np.abs(direction)))
+        unit = direction / peak if peak > 0 else direction
+        length = float(np.linalg.norm(unit)) * peak
         if length < 1e-9:
             raise entry.error("direction", "a non-zero vector", direction.tolist())
         for k in _THRUSTER_MODEL_KEYS:  # optional per-thruster override of [thruster_model]
-            per_thruster[k].append(entry.number(k, defaults[k], positive=True))
+            per_thruster[k].append(entry.number(k, defaults[k], positive=True,
+                                                 minimum=MIN_POSITIVE))
         entry.finish()
         if t_name in (t.name for t in thrusters):
             raise entry.error("name", "a name no other thruster has", t_name)
-        thrusters.append(Thruster(t_name, position, direction / length))
+        thrusters.append(Thruster(t_name, position, unit / np.linalg.norm(unit)))
     top.finish()
 
     vehicle = Vehicle(
@@ -262,5 +279,25 @@ def parse_vehicle(data: dict, source_name: str = "<vehicle>") -> Vehicle:
             f"{source_name}: the total mass matrix M = M_RB + M_A is not positive definite "
             f"(smallest eigenvalue {eig.min():.6g}); check rigid_body.inertia, rigid_body.r_G "
             "and hydrodynamics.added_mass"
+        )
+    if eig.max() > MAX_CONDITION * eig.min():
+        raise ParameterError(
+            f"{source_name}: the total mass matrix M = M_RB + M_A is too ill-conditioned to "
+            f"invert reliably (eigenvalues {eig.min():.3g} .. {eig.max():.3g}, ratio above "
+            f"{MAX_CONDITION:g}); check rigid_body.mass, rigid_body.inertia and "
+            "hydrodynamics.added_mass"
+        )
+    # The thrust each thruster makes at its voltage limit scales every allocation; it must
+    # be a usable positive number (a tiny V_max or Tnn would make it 0 or subnormal).
+    from .thruster import thrust_bounds
+
+    T_max = thrust_bounds(vehicle.thruster_params)[1]
+    bad = np.flatnonzero(~(np.isfinite(T_max) & (T_max >= MIN_THRUST)))
+    if bad.size:
+        i = int(bad[0])
+        raise ParameterError(
+            f"{source_name}: thrusters[{i}] ({thrusters[i].name}): the steady-state thrust at "
+            f"V_max is {T_max[i]:.3g} N; expected at least {MIN_THRUST:g} N (check V_max, "
+            "Tnn, Km, Ra and Qnn)"
         )
     return vehicle
