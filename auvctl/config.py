@@ -74,11 +74,20 @@ def resolve_file(kind: str, name_or_path: str | Path) -> Path:
     if text in names:
         return _data_folder(kind) / f"{text}.toml"
     path = Path(text)
-    if path.suffix != ".toml" and not path.exists():
+    try:
+        exists = path.exists()
+    except OSError:  # e.g. a name longer than the file system allows
+        exists = False
+    if path.suffix != ".toml" and not exists or not text:
         what = kind.rstrip("s")
-        raise ParameterError(f"unknown {what} {text!r}: not a built-in {what} "
+        raise ParameterError(f"unknown {what} {_short(text)!r}: not a built-in {what} "
                              f"({', '.join(names) or 'none'}) and not a .toml file")
     return path
+
+
+def _short(text: str, limit: int = 80) -> str:
+    """``text`` cut to ``limit`` characters for an error message."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 #: Largest magnitude of a number in a configuration file (SI units). Nothing auvctl reads
@@ -194,7 +203,7 @@ def _describe(value: Any) -> str:
     if isinstance(value, bool):
         return f"the boolean {str(value).lower()}"
     if isinstance(value, str):
-        return f"the string {value!r}"
+        return f"the string {_short(value)!r}"
     return repr(value)
 
 

@@ -76,7 +76,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .allocation import ALLOCATOR_NAMES, Allocator, make_allocator
-from .config import TableReader, builtin_names, read_toml, resolve_file
+from .config import MAX_MAGNITUDE, TableReader, builtin_names, read_toml, resolve_file
 from .controller import ControllerGains
 from .exceptions import InputError, ParameterError
 from .faults import FAULT_KINDS, FaultSchedule, ThrusterFault
@@ -150,6 +150,9 @@ class Scenario:
         ParameterError
             If the allocator rejects an option.
         """
+        checked = self.__dict__.pop("_checked_allocator", None)
+        if checked is not None:
+            return checked
         where = f"{self.file or self.name}: allocator"
         try:
             return make_allocator(self.allocator, self.vehicle, **dict(self.allocator_options))
@@ -159,6 +162,24 @@ class Scenario:
                                  f"{', '.join(self.allocator_options) or 'none'}") from exc
         except InputError as exc:
             raise ParameterError(f"{where}: {exc}") from exc
+
+    def check_allocator(self) -> None:
+        """Build the allocator and try it once (:meth:`Allocator.check`), so that bad
+        allocator or solver options fail when the scenario is loaded, not mid-run.
+
+        The allocator built is kept for the first :meth:`make_allocator` call.
+
+        Raises
+        ------
+        ParameterError
+            If the allocator rejects an option or fails on an easy demand.
+        """
+        alloc = self.make_allocator()
+        try:
+            alloc.check()
+        except InputError as exc:
+            raise ParameterError(f"{self.file or self.name}: allocator: {exc}") from exc
+        self.__dict__["_checked_allocator"] = alloc
 
     def run(
         self,
@@ -227,6 +248,8 @@ def parse_override(text: str) -> tuple[list[str | int], Any]:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
         value = raw
+    except RecursionError as exc:
+        raise ParameterError(f"--set {text[:60]!r}: the value is nested too deeply") from exc
     return keys, value
 
 
@@ -335,11 +358,14 @@ def parse_scenario(
     vehicle_ref = top.string("vehicle", "paper-auv")
     duration = top.number("duration", positive=True)
 
-    if vehicle_ref in builtin_vehicles() or base_dir is None:
-        vehicle = load_vehicle(vehicle_ref)
-    else:
-        vp = Path(vehicle_ref)
-        vehicle = load_vehicle(vp if vp.is_absolute() else base_dir / vp)
+    try:
+        if vehicle_ref in builtin_vehicles() or base_dir is None:
+            vehicle = load_vehicle(vehicle_ref)
+        else:
+            vp = Path(vehicle_ref)
+            vehicle = load_vehicle(vp if vp.is_absolute() else base_dir / vp)
+    except ParameterError as exc:
+        raise ParameterError(f"{top.where('vehicle')}: {exc}") from exc
 
     pt = top.table("path")
     raw_wp = pt.raw("waypoints")
@@ -352,9 +378,14 @@ def parse_scenario(
         if (not isinstance(w, list) or len(w) != 3
                 or any(isinstance(x, bool) or not isinstance(x, int | float) for x in w)):
             raise pt.error(f"waypoints[{i}]", "a point [x, y, z] of 3 numbers [m]", w)
-    wp = np.array(raw_wp, dtype=float)
+    try:
+        wp = np.array(raw_wp, dtype=float)
+    except OverflowError:  # an integer beyond the float range
+        raise pt.error("waypoints", "finite coordinates [m]", raw_wp) from None
     if not np.all(np.isfinite(wp)):
         raise pt.error("waypoints", "finite coordinates [m]", raw_wp)
+    if np.any(np.abs(wp) > MAX_MAGNITUDE):
+        raise pt.error("waypoints", f"coordinates of magnitude <= {MAX_MAGNITUDE:g} m", raw_wp)
     speed = pt.number("speed", positive=True)
     holds = pt.vector("holds", len(wp), None)
     if holds is not None and np.any(holds < 0):
@@ -366,9 +397,14 @@ def parse_scenario(
 
     ct = top.table("controller", {})
     defaults = ControllerGains()
-    gains = ControllerGains(**{f.name: ct.number(f.name, getattr(defaults, f.name),
-                                                 positive=True)
-                               for f in fields(ControllerGains)})
+    try:
+        gains = ControllerGains(**{f.name: ct.number(f.name, getattr(defaults, f.name),
+                                                     positive=True)
+                                   for f in fields(ControllerGains)})
+    except ParameterError as exc:
+        text = str(exc)
+        raise (exc if text.startswith(source_name) else
+               ParameterError(f"{source_name}: {text}")) from exc
     ct.finish()
 
     at = top.table("allocator", {})
@@ -402,6 +438,9 @@ def parse_scenario(
     faults = []
     for entry in top.tables("faults", []):
         raw_thruster = entry.raw("thruster")
+        if isinstance(raw_thruster, bool) or not isinstance(raw_thruster, str | int):
+            raise entry.error("thruster", "a thruster name such as \"T4\" or a whole "
+                              "1-based number such as 4", raw_thruster)
         try:
             index = vehicle.thruster_index(raw_thruster)
         except ParameterError as exc:
@@ -422,10 +461,12 @@ def parse_scenario(
             raise ParameterError(f"{entry.where('kind')}: {exc}") from exc
     top.finish()
 
-    return Scenario(
+    scenario = Scenario(
         name=name, description=description, source=source, vehicle=vehicle, path=path,
         duration=duration, gains=gains, allocator=allocator,
         allocator_options=allocator_options, faults=FaultSchedule(tuple(faults)),
-        ocean_current=current, options=options, eta0=eta0, nu0=nu0, file=file,
+        ocean_current=current, options=options, eta0=eta0, nu0=nu0, file=file or source_name,
         overrides=overrides,
     )
+    scenario.check_allocator()
+    return scenario
