@@ -83,7 +83,7 @@ from .faults import FAULT_KINDS, FaultSchedule, ThrusterFault
 from .guidance import WaypointPath
 from .params import Vehicle, builtin_vehicles, load_vehicle
 from .results import SimulationResult
-from .simulation import INTEGRATORS, SimulationOptions, simulate
+from .simulation import INTEGRATORS, SimulationOptions, check_run_size, simulate
 
 __all__ = [
     "Scenario",
@@ -414,17 +414,16 @@ def parse_scenario(
 
     st = top.table("simulation", {})
     so = SimulationOptions()
-    options = SimulationOptions(
-        control_rate=st.number("control_rate", so.control_rate, positive=True),
-        substeps=st.integer("substeps", so.substeps, minimum=1),
-        integrator=st.string("integrator", so.integrator, choices=INTEGRATORS),
-        rtol=st.number("rtol", so.rtol, positive=True),
-        atol=st.number("atol", so.atol, positive=True),
-        max_speed=st.number("max_speed", so.max_speed, positive=True),
-        max_rate=st.number("max_rate", so.max_rate, positive=True),
-        max_pitch=st.number("max_pitch", so.max_pitch, positive=True, maximum=1.57),
-    )
+    try:
+        options = _simulation_options(st, so)
+        check_run_size(duration, options)
+    except ParameterError as exc:
+        text = str(exc)
+        raise (exc if text.startswith(source_name) else
+               ParameterError(f"{source_name}: simulation: {text}")) from exc
     st.finish()
+
+
 
     et = top.table("environment", {})
     current = et.vector("current", 3, [0.0, 0.0, 0.0])
@@ -470,3 +469,18 @@ def parse_scenario(
     )
     scenario.check_allocator()
     return scenario
+
+
+def _simulation_options(st: TableReader, so: SimulationOptions) -> SimulationOptions:
+    """The ``[simulation]`` table as :class:`SimulationOptions` (defaults from ``so``)."""
+    return SimulationOptions(
+        control_rate=st.number("control_rate", so.control_rate, positive=True),
+        substeps=st.integer("substeps", so.substeps, minimum=1),
+        integrator=st.string("integrator", so.integrator, choices=INTEGRATORS),
+        rtol=st.number("rtol", so.rtol, positive=True),
+        atol=st.number("atol", so.atol, positive=True),
+        max_speed=st.number("max_speed", so.max_speed, positive=True),
+        max_rate=st.number("max_rate", so.max_rate, positive=True),
+        max_pitch=st.number("max_pitch", so.max_pitch, positive=True, maximum=1.57),
+        max_steps=st.integer("max_steps", so.max_steps, minimum=1),
+    )

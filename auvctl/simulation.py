@@ -88,6 +88,9 @@ __all__ = [
     "rotor_speed_zoh",
     "INTEGRATORS",
     "DEFAULT_CONTROL_RATE",
+    "DEFAULT_MAX_STEPS",
+    "MAX_RK4_STEP",
+    "check_run_size",
 ]
 
 #: Integration methods of :func:`simulate`.
@@ -101,6 +104,16 @@ INTEGRATORS: tuple[str, ...] = ("zoh-exact", "solve_ivp")
 #: for AUV autopilots (and DVL updates). The ZOH then adds about h/2 = 0.05 s of delay,
 #: comparable to the thruster's own lag.
 DEFAULT_CONTROL_RATE = 10.0
+
+#: Default largest run, in integration steps (control steps x substeps). One control step
+#: stores about 100 numbers (0.8 kB for six thrusters) and takes about 0.1 ms, so 1e6 steps
+#: -- 500,000 control steps, 14 h of vehicle time at the default 10 Hz with 2 substeps --
+#: is about 0.4 GB and a minute or two; a larger request is almost always a typo.
+DEFAULT_MAX_STEPS = 1_000_000
+#: Longest RK4 step of the vehicle equations accepted by ``zoh-exact`` [s]. RK4 is stable
+#: to ``|lambda h| < 2.8``; the paper vehicle's fastest mode (roll, 5.7 rad/s) puts that
+#: limit at 0.49 s, and accuracy is lost well before. The default step is 0.05 s.
+MAX_RK4_STEP = 0.25
 
 _TWO_PI = 2.0 * math.pi
 
@@ -128,6 +141,15 @@ class SimulationOptions:
         Divergence guard on ``|p|, |q|, |r|`` [rad/s].
     max_pitch : float, default 1.4
         Divergence guard on ``|theta|`` [rad] (80 deg; the Euler angles are singular at 90).
+    max_steps : int, default 1_000_000
+        Largest run accepted, in integration steps (control steps times ``substeps``),
+        checked before anything is allocated (:data:`DEFAULT_MAX_STEPS`). Raise it for a
+        longer run.
+
+    Raises
+    ------
+    ParameterError
+        For a value of the wrong type or out of range (tolerances in [1e-13, 0.1]).
     """
 
     control_rate: float = DEFAULT_CONTROL_RATE
@@ -138,6 +160,7 @@ class SimulationOptions:
     max_speed: float = 20.0
     max_rate: float = 20.0
     max_pitch: float = 1.4
+    max_steps: int = DEFAULT_MAX_STEPS
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -146,9 +169,14 @@ class SimulationOptions:
                 if value not in INTEGRATORS:
                     raise ParameterError(f"integrator: expected one of "
                                          f"{', '.join(INTEGRATORS)}, got {value!r}")
-            elif f.name == "substeps":
+            elif f.name in ("substeps", "max_steps"):
                 if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                    raise ParameterError(f"substeps: expected an integer >= 1, got {value!r}")
+                    raise ParameterError(f"{f.name}: expected an integer >= 1, got {value!r}")
+            elif f.name in ("rtol", "atol"):
+                if (isinstance(value, bool) or not isinstance(value, int | float)
+                        or not 1e-13 <= value <= 0.1):
+                    raise ParameterError(f"{f.name}: expected a tolerance in [1e-13, 0.1], "
+                                         f"got {value!r}")
             elif (isinstance(value, bool) or not isinstance(value, int | float)
                   or not math.isfinite(value) or value <= 0):
                 raise ParameterError(f"{f.name}: expected a positive finite number, got "
@@ -446,6 +474,34 @@ def _check_state(y: list[float], n: NDArray, t: float, options: SimulationOption
                               f"state {_state_text(y, n)}")
 
 
+def check_run_size(duration: float, options: SimulationOptions) -> int:
+    """Check that a run of ``duration`` [s] fits :attr:`SimulationOptions.max_steps` and
+    that its RK4 step is at most :data:`MAX_RK4_STEP`; return its integration steps.
+
+    Raises
+    ------
+    ParameterError
+        If the run is too large (the message gives the sizes and what to change) or its
+        integration step too long.
+    """
+    control_steps = max(1.0, math.ceil(duration * options.control_rate - 1e-9))
+    steps = control_steps * options.substeps
+    if not math.isfinite(steps) or steps > options.max_steps:
+        raise ParameterError(
+            f"the run is too large: {duration:g} s at {options.control_rate:g} Hz with "
+            f"{options.substeps} substeps is {steps:.3g} integration steps, more than "
+            f"max_steps = {options.max_steps} (a limit checked before any memory is "
+            "allocated); shorten the duration, lower control_rate or substeps, or raise "
+            "simulation.max_steps")
+    rk4_step = 1.0 / (options.control_rate * options.substeps)
+    if options.integrator == "zoh-exact" and min(rk4_step, duration) > MAX_RK4_STEP:
+        raise ParameterError(
+            f"the RK4 step 1 / (control_rate x substeps) = {rk4_step:.3g} s is longer than "
+            f"{MAX_RK4_STEP:g} s, where the integration is no longer accurate or stable; "
+            "raise control_rate or substeps")
+    return int(steps)
+
+
 def simulate(
     vehicle: Vehicle,
     path: WaypointPath,
@@ -535,8 +591,10 @@ def simulate(
         raise ParameterError(f"ocean current: expected finite values, got {current.tolist()}")
     estimator = health_estimator or OracleHealthEstimator(faults)
 
-    # Time grid: control instants every h, the last one at t_end.
+    # Time grid: control instants every h, the last one at t_end. The size of the run is
+    # checked before anything is allocated.
     h = 1.0 / options.control_rate
+    check_run_size(duration, options)
     K = max(1, math.ceil(duration / h - 1e-9))
     t_grid = t0 + h * np.arange(K + 1)
     t_grid[-1] = t_end
