@@ -62,7 +62,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .allocation import Allocator
 from .controller import ControllerGains, control_law
-from .exceptions import InputError, ParameterError, SimulationError
+from .exceptions import AllocationError, InputError, ParameterError, SimulationError
 from .faults import (
     FaultSchedule,
     HealthEstimator,
@@ -568,6 +568,11 @@ def simulate(
         duration, or initial values of the wrong shape.
     SimulationError
         If the run diverges; the message names the time and the state.
+    AllocationError
+        If no thruster can be allocated at the start of the run. When every thruster is
+        lost later (or declared lost by the health estimator), the run is not an error: it
+        ends at the last control instant before, and the result's metadata say so
+        (``completed`` false, ``stop_reason`` naming the time and the thrusters).
     """
     wall0 = time.perf_counter()
     gains = gains or ControllerGains()
@@ -638,6 +643,7 @@ def simulate(
         "energy": np.empty(K + 1), "solve_time": np.empty(K + 1),
     }
     statuses: list[str] = []
+    stopped: tuple[float, str] | None = None
 
     y = [*eta.tolist(), *nu.tolist()]
     _check_state(y, n, t0, options)
@@ -662,7 +668,16 @@ def simulate(
         eta = np.array(y[:6])
         nu = np.array(y[6:])
         tau_d = control_law(eta, nu, eta_ref_all[k], gains)
-        alloc = allocator.allocate(tau_d, health)
+        try:
+            alloc = allocator.allocate(tau_d, health)
+        except AllocationError as exc:
+            # Every thruster lost (or declared lost by the estimator): nothing can be
+            # allocated from here on. The run ends at the last control instant recorded,
+            # and the result says when and why.
+            if k == 0:
+                raise
+            stopped = (t_grid[k - 1], f"stopped at t = {t:.4g} s: {exc}")
+            break
         V = np.clip(alloc.voltage, -V_max, V_max)
         T_now = plant.thrust(n)
         rec["eta"][k] = eta
@@ -715,6 +730,10 @@ def simulate(
             last_reported = t_next
     if progress is not None and t_end > last_reported:
         progress(t_end - last_reported)
+    if stopped is not None:
+        kept = len(statuses)
+        t_grid, eta_ref_all = t_grid[:kept], eta_ref_all[:kept]
+        rec = {name: values[:kept] for name, values in rec.items()}
 
     wall = time.perf_counter() - wall0
     meta: dict[str, Any] = {
@@ -740,6 +759,8 @@ def simulate(
                    for fl in faults.faults],
         "health_estimator": type(estimator).__name__,
         "wall_time_s": wall,
+        "completed": stopped is None,
+        "stop_reason": "" if stopped is None else stopped[1],
     }
     meta.update(metadata or {})
     return SimulationResult(t=t_grid, eta_ref=eta_ref_all, allocation_status=np.array(statuses),

@@ -39,9 +39,9 @@ def run(args: argparse.Namespace) -> int:
     vehicle = load_vehicle(args.vehicle)
     health = parse_failed(vehicle, args.failed)
     stem = "attainable_xyn"
+    demands = attainable_demands(vehicle, args.demands, seed=args.seed)  # checks both first
     out = prepare_out_dir(args.out, [f"{stem}.png", f"{stem}.svg", "metrics.json"],
                           args.overwrite)
-    demands = attainable_demands(vehicle, args.demands, seed=args.seed)
     demands[:, [2, 3, 4]] = 0.0  # horizontal demands, drawn in (X, Y, N)
     ax = attainable_set_plot(vehicle, health, demands if len(demands) else None)
     paths = save_figure(ax.figure, out / stem)

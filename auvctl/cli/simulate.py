@@ -72,10 +72,13 @@ def run(args: argparse.Namespace) -> int:
         written += [str(x) for x in save_figure(error_plot(result), out / "error")]
 
     metrics = result.metrics()
+    from ..diagnostics import run_warnings
+
+    warnings = run_warnings(result)
     if args.json:
         print_json({"scenario": scenario.name, "allocator": scenario.allocator,
                     "faults": [f["description"] for f in result.metadata["faults"]],
-                    **metrics, "files": written})
+                    **metrics, "warnings": warnings, "files": written})
         return 0
     me, rms = metrics["max_abs_error_m"], metrics["rms_error_m"]
     print(f"{scenario.name}: {scenario.duration:g} s with {scenario.allocator} allocation; "
@@ -90,5 +93,7 @@ def run(args: argparse.Namespace) -> int:
           f"{metrics['energy_J']:.1f} J")
     print(f"  wall time {metrics['wall_time_s']:.2f} s (real-time factor "
           f"{metrics['real_time_factor']:.0f})")
+    if warnings:
+        print("warning: this run looks broken: " + "; ".join(warnings))
     print("wrote " + ", ".join(written))
     return 0
