@@ -478,6 +478,18 @@ def check_run_size(duration: float, options: SimulationOptions) -> int:
     """Check that a run of ``duration`` [s] fits :attr:`SimulationOptions.max_steps` and
     that its RK4 step is at most :data:`MAX_RK4_STEP`; return its integration steps.
 
+    Parameters
+    ----------
+    duration : float
+        Length of the run [s].
+    options : SimulationOptions
+        Control rate, substeps, integrator and ``max_steps``.
+
+    Returns
+    -------
+    int
+        Control steps times substeps.
+
     Raises
     ------
     ParameterError
