@@ -74,6 +74,12 @@ __all__ = [
 #: Generalised-force channels the paper's controller closes (roll is left free).
 _CONTROLLED = (0, 1, 2, 4, 5)
 
+#: Control periods accepted by the sampled-data (ZOH) analysis [s]. Below 1e-6 s the
+#: discrete poles ``z = exp(lambda h)`` of the fastest modes (about 20 1/s) differ from 1 by
+#: less than 2e-5 and ``ln(z) / h`` keeps too few digits; above 100 s the slow ones round to
+#: ``z = 0`` and their logarithm is infinite.
+PERIOD_RANGE: tuple[float, float] = (1e-6, 100.0)
+
 
 def allocation_matrix(vehicle: Vehicle, health: ThrusterHealth) -> NDArray[np.float64]:
     """The pseudo-inverse allocation as a matrix ``P`` (m, 6): ``T = P tau``.
@@ -175,8 +181,10 @@ class LoopModel:
                      name="plant")
 
     def _discrete(self, period: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        if not np.isfinite(period) or period <= 0:
-            raise InputError(f"control period [s]: expected a positive number, got {period!r}")
+        if not np.isfinite(period) or not PERIOD_RANGE[0] <= period <= PERIOD_RANGE[1]:
+            raise InputError(
+                f"control period [s]: expected a number in [{PERIOD_RANGE[0]:g}, "
+                f"{PERIOD_RANGE[1]:g}] s, got {period!r}")
         d = ct.sample_system(ct.ss(self.A_plant, self.B_plant, np.eye(self.n_states),
                                    np.zeros((self.n_states, 6))), period, method="zoh")
         return np.asarray(d.A), np.asarray(d.B)
@@ -443,8 +451,9 @@ def linearize_loop(
     model = model or VehicleModel(vehicle)
     op = op or hover_point(vehicle)
     health = ThrusterHealth.from_failed(vehicle, list(failed))
-    if not np.isfinite(lag_scale) or lag_scale < 0:
-        raise InputError(f"lag_scale: expected a non-negative number, got {lag_scale!r}")
+    if not np.isfinite(lag_scale) or not 0 <= lag_scale <= 1e6:
+        # 1e6: thrusters a million times slower than modelled are no longer this vehicle.
+        raise InputError(f"lag_scale: expected a non-negative number <= 1e6, got {lag_scale!r}")
     names = vehicle.thruster_names
     failed_names = tuple(names[i] for i in np.flatnonzero(health.failed))
     P = allocation_matrix(vehicle, health)
