@@ -183,7 +183,7 @@ class LoopModel:
     def _discrete(self, period: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         if not np.isfinite(period) or not PERIOD_RANGE[0] <= period <= PERIOD_RANGE[1]:
             raise InputError(
-                f"control period [s]: expected a number in [{PERIOD_RANGE[0]:g}, "
+                f"control period [s]: expected a positive number in [{PERIOD_RANGE[0]:g}, "
                 f"{PERIOD_RANGE[1]:g}] s, got {period!r}")
         d = ct.sample_system(ct.ss(self.A_plant, self.B_plant, np.eye(self.n_states),
                                    np.zeros((self.n_states, 6))), period, method="zoh")
