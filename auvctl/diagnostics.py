@@ -12,9 +12,9 @@ Case 1 and Case 2 (which include losing two thrusters) give no warning.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
+
+from .results import SimulationResult
 
 __all__ = [
     "run_warnings",
@@ -44,7 +44,7 @@ GROWTH_MIN_ERROR_M = 1.0
 GROWTH_FACTOR = 1.5
 
 
-def run_warnings(result: Any) -> list[str]:
+def run_warnings(result: SimulationResult) -> list[str]:
     """Symptoms of an obviously broken run, one sentence each (empty if none).
 
     Parameters
@@ -58,10 +58,8 @@ def run_warnings(result: Any) -> list[str]:
         For example ``"the allocator fell back on 100 % of the control steps"``.
     """
     out: list[str] = []
-    meta = getattr(result, "metadata", {}) or {}
-    stop = _stop_reason(result, meta)
-    if stop:
-        out.append(f"the run ended early ({stop})")
+    if not result.completed:
+        out.append(f"the run ended early ({result.stop_reason or 'stopped'})")
     t = np.asarray(result.t, dtype=float)
     if t.size < 2:
         return out
@@ -90,11 +88,3 @@ def run_warnings(result: Any) -> list[str]:
                    f"{err[-1]:.3g} m at the end)")
     return out
 
-
-def _stop_reason(result: Any, meta: dict) -> str:
-    status = getattr(result, "stop_reason", None)
-    if isinstance(status, str) and status:
-        return status
-    if meta.get("completed", True) is False:
-        return str(meta.get("stop_reason", "stopped"))
-    return ""

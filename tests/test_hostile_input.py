@@ -294,9 +294,9 @@ def test_losing_every_thruster_keeps_the_result(tmp_path):
     # The last thruster fails at 2.55 s; the control instant at 2.6 s cannot allocate, so
     # the result holds 0 ... 2.5 s (26 instants at 10 Hz).
     assert len(r.t) == 26 and r.t[-1] == pytest.approx(2.5, abs=1e-12)
-    assert r.metadata["completed"] is False
-    assert "stopped at t = 2.6 s" in r.metadata["stop_reason"]
-    assert "every thruster" in r.metadata["stop_reason"]
+    assert r.completed is False
+    assert "stopped at t = 2.6 s" in r.stop_reason
+    assert "every thruster" in r.stop_reason
     assert np.all(np.isfinite(r.eta))
 
 

@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..exceptions import InputError
 from ..params import Vehicle
 from .base import AllocationSetup
-from .qp import DEFAULT_EPSILON, QPFormulation, _QPBase
+from .qp import DEFAULT_EPSILON, QPBase, QPFormulation
 
 __all__ = ["FastQPAllocator", "DAQP_SETTINGS", "DAQP_EXITFLAGS", "check_daqp_settings"]
 
@@ -100,7 +100,7 @@ def check_daqp_settings(settings: object) -> dict[str, Any]:
     return dict(settings)
 
 
-class FastQPAllocator(_QPBase):
+class FastQPAllocator(QPBase):
     """The allocation QP solved by DAQP, set up once per health state.
 
     Parameters
