@@ -34,7 +34,14 @@ from .rows import (
 )
 from .run import RunSpec, execute_run, run_scenario
 from .runner import MANIFEST, CampaignResult, run_campaign
-from .spec import HEALTH_MODES, Campaign, builtin_campaigns, load_campaign, parse_campaign
+from .spec import (
+    DEFAULT_MAX_RUNS,
+    HEALTH_MODES,
+    Campaign,
+    builtin_campaigns,
+    load_campaign,
+    parse_campaign,
+)
 from .summary import (
     DelayCurve,
     FaultSetErrors,
@@ -47,6 +54,7 @@ from .summary import (
 __all__ = [
     "COLUMNS",
     "HEALTH_MODES",
+    "DEFAULT_MAX_RUNS",
     "JSONL",
     "MANIFEST",
     "NONDETERMINISTIC",

@@ -79,9 +79,10 @@ class RunRow:
     parameter_uncertainty : float
         Relative sd of the plant's coefficients about the model [-].
     status : str
-        ``"ok"`` or ``"error"``.
+        ``"ok"``, ``"stopped"`` (the run ended early: every thruster lost) or ``"error"``.
     error : str
-        ``"<exception class>: <first line of its message>"`` of a failed run, else ``""``.
+        ``"<exception class>: <first line of its message>"`` of a failed run, why and when
+        a stopped run stopped, else ``""``.
     success : bool
         Final position error and max error after the fault within the campaign's limits.
     final_position_error_m : float

@@ -170,13 +170,14 @@ def execute_run(spec: RunSpec) -> RunRow:
     Returns
     -------
     RunRow
-        Its record: ``status`` is ``"ok"`` or ``"error"``.
+        Its record: ``status`` is ``"ok"``, ``"stopped"`` (every thruster lost, or declared
+        lost, before the end: the metrics cover the run up to then) or ``"error"``.
     """
     row = _empty_row(spec)
     t0 = time.perf_counter()
     try:
         _simulate_run(spec, row)
-        row.status = "ok"
+        row.status = row.status or "ok"
     except Exception as exc:  # noqa: BLE001 -- a failed run is data, not a crash
         row.status = "error"
         row.success = False
@@ -233,3 +234,5 @@ def _simulate_run(spec: RunSpec, row: RunRow) -> None:
         row.detections = ""
     row.success = bool(row.final_position_error_m <= spec.success["final_error"]
                        and row.max_position_error_after_fault_m <= spec.success["max_error"])
+    if not result.completed:
+        row.status, row.success, row.error = "stopped", False, result.stop_reason

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..exceptions import OutputExistsError, ParameterError, SimulationError
+from ..exceptions import InputError, OutputExistsError, ParameterError, SimulationError
 from .rows import JSONL, TABLE, read_rows, write_table
 from .run import RunSpec, execute_run, failed_row, first_line
 from .spec import Campaign
@@ -100,6 +100,10 @@ def _connect(scheduler: str, timeout: float):
                              f"{hint}") from exc
 
 
+#: Longest wait for a Dask scheduler accepted [s] (a day; the default is 10 s).
+MAX_CONNECT_TIMEOUT = 86_400.0
+
+
 def run_campaign(
     campaign: Campaign,
     out: str | Path,
@@ -152,10 +156,19 @@ def run_campaign(
     ParameterError
         If ``out`` holds the results of a different campaign (with ``resume``), or the
         scheduler cannot be reached. Raised before anything in ``out`` is changed.
+    InputError
+        If ``connect_timeout`` or ``workers`` is out of range.
     KeyboardInterrupt
         Passed on after the finished rows are saved and the table is written.
     """
     wall0 = time.perf_counter()
+    if (isinstance(connect_timeout, bool) or not isinstance(connect_timeout, int | float)
+            or not 0 < connect_timeout <= MAX_CONNECT_TIMEOUT):
+        raise InputError(f"connect_timeout: expected a number of seconds in (0, "
+                         f"{MAX_CONNECT_TIMEOUT:g}], got {connect_timeout!r}")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise InputError(f"workers: expected a whole number >= 1, got {workers!r}")
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise OutputExistsError(f"{out} exists and is not a folder")

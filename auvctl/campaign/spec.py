@@ -18,6 +18,7 @@ Layout (units in brackets; every key but ``name`` and ``scenario`` is optional):
     mode = "grid"                 # "grid" (every combination) or "random"
     samples = 50                  # number of random draws (mode = "random" only)
     seed = 0                      # master seed; run k's seed is derived from (seed, k)
+    max_runs = 10000              # refuse a campaign with more runs (DEFAULT_MAX_RUNS)
 
     [faults]
     thrusters = ["T1", "T2", "T3", "T4"]   # fault sets: every combination of these ...
@@ -68,6 +69,7 @@ from ..scenario import apply_overrides, builtin_scenarios, parse_scenario
 from .run import RunSpec, run_scenario
 
 __all__ = [
+    "DEFAULT_MAX_RUNS",
     "HEALTH_MODES",
     "Campaign",
     "builtin_campaigns",
@@ -77,6 +79,12 @@ __all__ = [
 
 #: Health-estimate modes of a run.
 HEALTH_MODES = ("oracle", "detector")
+
+#: Default largest number of runs in one campaign (the ``max_runs`` key raises it). Each
+#: run is a closed-loop simulation of about a second (the paper's 500 s missions) and is
+#: checked when the file is loaded, so 10,000 runs are hours of computing on a workstation;
+#: a count such as 200,000 is a typo that would otherwise load silently for minutes.
+DEFAULT_MAX_RUNS = 10_000
 
 
 @dataclass(frozen=True)
@@ -221,9 +229,18 @@ def parse_campaign(data: dict[str, Any], source_name: str = "<campaign>",
         raise ParameterError(f"{top.where('samples')}: only used with mode = 'random'; "
                              "remove it or set mode = 'random'")
 
+    max_runs = top.integer("max_runs", DEFAULT_MAX_RUNS, minimum=1)
+    if mode == "random" and samples > max_runs:
+        raise ParameterError(f"{top.where('samples')}: {samples} runs are more than "
+                             f"max_runs = {max_runs} (a limit checked before any run is "
+                             "built); lower samples or raise max_runs")
+
     # Base scenario: resolved like `auvctl simulate` resolves it, relative to this file.
     if scenario_ref in builtin_scenarios() or base_dir is None:
-        scen_path = resolve_file("scenarios", scenario_ref)
+        try:
+            scen_path = resolve_file("scenarios", scenario_ref)
+        except ParameterError as exc:
+            raise ParameterError(f"{top.where('scenario')}: {exc}") from exc
     else:
         p = Path(scenario_ref)
         scen_path = p if p.is_absolute() else base_dir / p
@@ -312,17 +329,18 @@ def parse_campaign(data: dict[str, Any], source_name: str = "<campaign>",
         if a not in ALLOCATOR_NAMES:
             raise ax.error(f"allocators[{i}]", "one of " + ", ".join(map(repr,
                                                                          ALLOCATOR_NAMES)), a)
-    if base.allocator_options:
-        # Every run's allocator gets the base scenario's [allocator] options: build each
-        # allocator once now, so an option one of them does not take fails before any run.
-        for a in dict.fromkeys(allocators):
+    # Every run's allocator gets the base scenario's [allocator] options: build each
+    # allocator once now and try it on easy demands, so that an option one of them does not
+    # take, or a solver setting that fails, is refused before any run.
+    for a in dict.fromkeys(allocators):
+        if a != base.allocator:
             try:
-                replace(base, allocator=a).make_allocator()
+                replace(base, allocator=a).check_allocator()
             except ParameterError as exc:
                 raise ParameterError(
                     f"{ax.where(f'allocators[{allocators.index(a)}]')}: the base scenario's "
-                    f"allocator options ({', '.join(base.allocator_options)}) do not suit "
-                    f"{a!r}: {exc}") from exc
+                    f"allocator options ({', '.join(base.allocator_options) or 'none'}) do "
+                    f"not suit {a!r}: {exc}") from exc
     currents = _nonempty_list(ax, "ocean_currents", [base.ocean_current.tolist()])
     for i, c in enumerate(currents):
         if (not isinstance(c, list) or len(c) != 3
@@ -377,6 +395,12 @@ def parse_campaign(data: dict[str, Any], source_name: str = "<campaign>",
 
     combos: list[dict] = []
     if mode == "grid":
+        size = math.prod(len(v) for v in (sets, times or [None], kinds, allocators, health,
+                                          delays, currents, uncert))
+        if size > max_runs:
+            raise ParameterError(f"{source_name}: the grid has up to {size} runs, more than "
+                                 f"max_runs = {max_runs} (a limit checked before any run is "
+                                 "built); shorten its lists or raise max_runs")
         seen: set[str] = set()
         for fs, tm, kind, alloc, hm, delay, cur, unc in itertools.product(
                 sets, times or [None], kinds, allocators, health, delays, currents, uncert):

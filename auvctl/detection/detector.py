@@ -28,6 +28,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..config import MAX_MAGNITUDE
 from ..exceptions import InputError, ParameterError
 from ..faults import ThrusterCondition, ThrusterMeasurement
 from ..health import ThrusterHealth
@@ -174,11 +175,12 @@ class DetectorSettings:
             value = getattr(self, f.name)
             positive = f.name in ("filter_time",)
             if (isinstance(value, bool) or not isinstance(value, int | float)
-                    or not math.isfinite(value) or value < 0 or (positive and value == 0)):
+                    or not math.isfinite(value) or value < 0 or (positive and value == 0)
+                    or value > MAX_MAGNITUDE):
                 raise ParameterError(
                     f"DetectorSettings: {f.name}: expected a "
-                    f"{'positive' if positive else 'non-negative'} finite number, "
-                    f"got {value!r}")
+                    f"{'positive' if positive else 'non-negative'} finite number "
+                    f"<= {MAX_MAGNITUDE:g}, got {value!r}")
             object.__setattr__(self, f.name, float(value))
 
 

@@ -7,6 +7,8 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._validate import make_rng
+from ..config import MAX_MAGNITUDE
 from ..exceptions import InputError
 
 __all__ = ["SensorNoise"]
@@ -30,17 +32,19 @@ class SensorNoise:
     def __init__(self, sigma_current: float = 0.1, sigma_speed: float = 0.02,
                  seed: int | None = 0) -> None:
         for name, value in (("sigma_current", sigma_current), ("sigma_speed", sigma_speed)):
-            if not math.isfinite(value) or value < 0:
+            if (isinstance(value, bool) or not isinstance(value, int | float)
+                    or not math.isfinite(value) or not 0 <= value <= MAX_MAGNITUDE):
                 raise InputError(f"SensorNoise: {name}: expected a non-negative finite "
-                                 f"number, got {value!r}")
+                                 f"number <= {MAX_MAGNITUDE:g}, got {value!r}")
         self.sigma_current = float(sigma_current)
         self.sigma_speed = float(sigma_speed)
         self.seed = seed
-        self.reset()
+        self.reset()  # checks the seed
 
     def reset(self) -> None:
         """Restart the random sequence from the seed."""
-        self._rng = np.random.default_rng(self.seed)
+        self._rng = (np.random.default_rng() if self.seed is None
+                     else make_rng(self.seed, "SensorNoise: seed"))
 
     def apply(self, current: ArrayLike, n: ArrayLike) -> tuple[NDArray, NDArray]:
         """Return noisy copies of ``current`` [A] and ``n`` [rps].
