@@ -38,7 +38,8 @@ def as_count(value: object, name: str, maximum: int = MAX_SAMPLES) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer):
         raise InputError(f"{name}: expected a whole number, got {value!r}")
     if not 0 <= int(value) <= maximum:
-        raise InputError(f"{name}: expected a count in [0, {maximum}], got {value}")
+        shown = f"{float(value):.3g}" if abs(int(value)) > 10**12 else str(value)
+        raise InputError(f"{name}: expected a count in [0, {maximum}], got {shown}")
     return int(value)
 
 

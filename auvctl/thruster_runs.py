@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
+from ._validate import as_count
 from .exceptions import InputError
 from .faults import ThrusterCondition, condition_for
 from .thruster import (
@@ -132,6 +133,11 @@ class ThrusterTestResult:
                    header=",".join(cols), comments="", fmt="%.9g")
 
 
+#: Most pieces (quarter or half periods, each one ODE solve) a test waveform may have; the
+#: paper's tests have 8 (two periods of the triangle).
+MAX_SEGMENTS = 10_000
+
+
 def run_thruster_test(
     p: ThrusterParams,
     kind: Waveform = "triangle",
@@ -169,7 +175,8 @@ def run_thruster_test(
     ------
     InputError
         For a non-positive period, duration or sampling rate, a non-finite amplitude or an
-        unknown waveform.
+        unknown waveform, more than a million output samples (``MAX_SAMPLES`` of
+        ``auvctl._validate``) or more than :data:`MAX_SEGMENTS` waveform pieces.
     """
     if kind not in WAVEFORMS:
         raise InputError(f"waveform: expected one of {', '.join(WAVEFORMS)}, got {kind!r}")
@@ -184,6 +191,15 @@ def run_thruster_test(
         duration = 2.0 * period if kind != "step" else 1.0
     if not np.isfinite(duration) or duration <= 0:
         raise InputError(f"duration [s]: expected a positive number, got {duration!r}")
+    # Sizes, checked before anything is allocated: the output samples, and the waveform's
+    # pieces (one ODE solve each).
+    as_count(int(round(duration * samples_per_second)) + 1,
+             "output samples (duration x samples_per_second + 1)")
+    if kind != "step" and duration / period * 4.0 > MAX_SEGMENTS:
+        raise InputError(
+            f"period [s]: {period:g} s over {duration:g} s makes {4.0 * duration / period:.3g} "
+            f"waveform pieces, more than {MAX_SEGMENTS}; expected a period of at least "
+            f"{4.0 * duration / MAX_SEGMENTS:.3g} s for this duration")
     V_max = float(np.squeeze(p.V_max))
 
     def applied(t: NDArray[np.float64]) -> NDArray[np.float64]:
