@@ -356,3 +356,143 @@ def test_simulate_without_symptoms_prints_no_warning(tmp_path, monkeypatch):
     rc, out, _ = cli(["simulate", "paper-case1", "--set", "duration=50", "--no-figures"])
     assert rc == 0 and "warning" not in out
 
+
+
+# --------------------------------------------------------------------------------------
+# The same classes in campaigns, the detector, thruster tests and the linear loop
+# --------------------------------------------------------------------------------------
+CAMPAIGN = """
+name = "c"
+scenario = "paper-case1"
+{extra}
+[faults]
+thrusters = ["T1", "T2", "T3", "T4"]
+sizes = [1]
+times = {times}
+"""
+
+
+def write_campaign(tmp_path, extra="", times="[10.0]"):
+    path = tmp_path / "c.toml"
+    path.write_text(CAMPAIGN.format(extra=extra, times=times))
+    return path
+
+
+def test_random_campaign_with_200000_samples_is_refused_at_once(tmp_path):
+    import time
+
+    from auvctl.campaign import load_campaign
+
+    path = write_campaign(tmp_path, 'mode = "random"\nsamples = 200000',
+                          "{min = 10.0, max = 400.0}")
+    t0 = time.perf_counter()
+    with pytest.raises(ParameterError, match="samples: 200000 runs are more than max_runs"):
+        load_campaign(path)
+    # Refused before any run is built: the base scenario's parse dominates (well under a
+    # second); building 200,000 runs took over a minute before the limit.
+    assert time.perf_counter() - t0 < 30
+
+
+def test_grid_campaign_size_is_checked_before_expansion(tmp_path):
+    from auvctl.campaign import load_campaign
+
+    times = "[" + ", ".join(str(float(t)) for t in range(1, 401)) + "]"
+    # 4 fault sets x 400 times x 7 delays = 11,200 > 10,000.
+    path = write_campaign(tmp_path, "", times)
+    path.write_text(path.read_text() + "[axes]\ndetection_delays = [0, 1, 2, 3, 4, 5, 6]\n")
+    with pytest.raises(ParameterError, match="up to 11200 runs, more than max_runs = 10000"):
+        load_campaign(path)
+
+
+def test_campaign_scenario_errors_name_the_campaign_file(tmp_path):
+    from auvctl.campaign import load_campaign
+
+    path = tmp_path / "c.toml"
+    path.write_text(CAMPAIGN.format(extra="", times="[10.0]").replace('"paper-case1"', '""'))
+    with pytest.raises(ParameterError, match="c.toml: scenario: "):
+        load_campaign(path)
+
+
+def test_campaign_allocators_are_tried_at_load(tmp_path):
+    from auvctl.campaign import load_campaign
+
+    scen = tmp_path / "s.toml"
+    scen.write_text(SCENARIO.format(duration=100.0)
+                    + '[allocator]\nname = "fast-qp"\ndof_weights = [1, 1, 1, 1, 1, 0.1]\n')
+    path = tmp_path / "c.toml"
+    path.write_text(CAMPAIGN.format(extra="", times="[10.0]").replace('"paper-case1"',
+                                                                       '"s.toml"')
+                    + '[axes]\nallocators = ["fast-qp", "closed-form"]\n')
+    # The closed forms take no DOF weights: refused when the campaign is loaded.
+    with pytest.raises(ParameterError, match=r"allocators\[1\]: the base scenario's allocator "
+                                             r"options \(dof_weights\) do not suit"):
+        load_campaign(path)
+
+
+@pytest.mark.parametrize("timeout", [-1.0, 0.0, float("nan"), 1e300])
+def test_campaign_timeout_out_of_range_is_an_input_error(tmp_path, timeout):
+    from auvctl.campaign import load_campaign, run_campaign
+    from auvctl.exceptions import InputError
+
+    campaign = load_campaign(write_campaign(tmp_path))
+    with pytest.raises(InputError, match="connect_timeout: expected a number of seconds"):
+        run_campaign(campaign, tmp_path / "out", scheduler="tcp://127.0.0.1:9",
+                     connect_timeout=timeout)
+    assert not (tmp_path / "out").exists()
+
+
+def test_campaign_run_that_loses_every_thruster_is_recorded_as_stopped(tmp_path):
+    from auvctl.campaign import load_campaign, run_campaign
+
+    scen = tmp_path / "s.toml"
+    scen.write_text(SCENARIO.format(duration=4.0))
+    path = tmp_path / "c.toml"
+    path.write_text(CAMPAIGN.format(extra="", times="[1.0]").replace('"paper-case1"',
+                                                                      '"s.toml"')
+                    .replace('thrusters = ["T1", "T2", "T3", "T4"]\nsizes = [1]',
+                             'sets = [["T1", "T2", "T3", "T4", "T5", "T6"]]'))
+    result = run_campaign(load_campaign(path), tmp_path / "out", workers=1)
+    (row,) = result.rows
+    assert row["status"] == "stopped" and row["success"] is False
+    # All six fail at 1 s, a control instant: its allocation is the first that fails.
+    assert "stopped at t = 1 s" in row["error"]
+    assert result.failed == 0  # stopped is not an error to retry
+
+
+def test_detect_negative_seed_is_one_line(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    rc, _, err = cli(["detect", "paper-case2", "--seed", "-1"])
+    assert rc == 2
+    assert "seed: expected a non-negative integer, got -1" in one_error_line(err, "detect")
+
+
+def test_detector_noise_that_cannot_be_meant_is_refused():
+    from auvctl.detection import DetectorSettings, SensorNoise
+    from auvctl.exceptions import InputError
+
+    with pytest.raises(ParameterError, match="sigma_current: expected .* <= 1e\\+12"):
+        DetectorSettings(sigma_current=1e308)
+    with pytest.raises(InputError, match="sigma_speed: expected .* <= 1e\\+12"):
+        SensorNoise(0.1, 1e300)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"kind": "step", "duration": 1e7}, "output samples .* expected a count in"),
+    ({"kind": "square", "period": 1e300}, "output samples"),
+    ({"kind": "square", "period": 1e-3, "duration": 100.0}, "waveform pieces, more than"),
+])
+def test_thruster_test_sizes_are_checked(paper_vehicle, kwargs, match):
+    from auvctl.exceptions import InputError
+    from auvctl.thruster_runs import run_thruster_test
+
+    with pytest.raises(InputError, match=match):
+        run_thruster_test(paper_vehicle.thruster_params.take(0), **kwargs)
+
+
+@pytest.mark.parametrize("rate", [1e300, 1e-300, 2e6])
+def test_linear_loop_sampling_out_of_range_is_refused(tmp_path, monkeypatch, rate):
+    monkeypatch.chdir(tmp_path)
+    rc, _, err = cli(["linearize", "loop", "--control-rate", str(rate)])
+    assert rc == 2
+    assert "control period [s]: expected a positive number in [1e-06, 100] s" in \
+        one_error_line(err, "linearize")
