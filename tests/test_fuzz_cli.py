@@ -9,7 +9,8 @@ one line ``auvctl <command>: error: ...`` and returns 2. A traceback, any other 
 status (3 is the CLI's "internal error") or more than one line of error fails the test.
 
 Every command runs in its own temporary folder. Each command is given a cheap base
-invocation (a 2 s simulation, ``report --list``, no Monte Carlo samples ...) so that the
+invocation (a 2 s simulation, a one-run campaign, ``report --list``, no Monte Carlo
+samples ...) so that the
 examples that are valid finish quickly, and figures are "saved" as empty files (drawing
 is not what is fuzzed here). Derandomised, fixed example counts.
 """
@@ -57,13 +58,23 @@ BASE: dict[str, list[str]] = {
     "allocate": ["allocate", "--tau", "100", "0", "0", "0", "0", "10", "--method", "pinv"],
     "faults": ["faults", "--samples", "0"],
     "attainable": ["attainable", "--demands", "5"],
-    "campaign": ["campaign", "--list"],
+    "campaign": ["campaign", "TINY_CAMPAIGN.toml", "--workers", "1", "--no-figures",
+                 "--overwrite"],
     "detect": ["detect", "paper-case2", "--set", "duration=3", "--set", "faults.0.time=1",
                "--set", "faults.1.time=2"],
 }
 #: Options left out of the fuzz because any valid value is slow by design (the report's
-#: studies and a campaign's runs take minutes; they have their own tests).
-SKIP = {("report", "--quick"), ("report", "--only"), ("campaign", "--list")}
+#: studies take minutes, listing the campaigns loads each of them, a scheduler address
+#: waits for its timeout; they have their own tests).
+SKIP = {("report", "--quick"), ("report", "--only"), ("campaign", "--list"),
+        ("campaign", "--scheduler")}
+
+#: One fault-free run of 2 s: a campaign that finishes in about a second.
+TINY_CAMPAIGN = """
+name = "tiny"
+scenario = "paper-case1"
+set = ["duration=2"]
+"""
 
 
 def _options(command: str) -> list[argparse.Action]:
@@ -99,6 +110,7 @@ def sandbox(tmp_path, monkeypatch):
 
     monkeypatch.chdir(tmp_path)
     (tmp_path / "BAD_UTF8.toml").write_bytes(b"name = \"caf\xe9\"\n")
+    (tmp_path / "TINY_CAMPAIGN.toml").write_text(TINY_CAMPAIGN)
     monkeypatch.setattr(matplotlib.figure.Figure, "savefig",
                         lambda self, path, *a, **k: open(path, "wb").close())
     return tmp_path
