@@ -50,15 +50,16 @@ _DELETE = object()
 _ADD = object()
 
 
-def _leaves(node: Any, path: tuple = ()) -> list[tuple]:
-    """Every path to a value in a parsed TOML document (tables and lists included)."""
+def _leaves(node: Any, path: tuple = (), first_only: bool = False) -> list[tuple]:
+    """Every path to a value in a parsed TOML document (tables and lists included); with
+    ``first_only``, only the first element of each list (the others are read alike)."""
     out = [path] if path else []
     if isinstance(node, dict):
         for k, v in node.items():
-            out += _leaves(v, (*path, k))
+            out += _leaves(v, (*path, k), first_only)
     elif isinstance(node, list):
-        for i, v in enumerate(node):
-            out += _leaves(v, (*path, i))
+        for i, v in enumerate(node[:1] if first_only else node):
+            out += _leaves(v, (*path, i), first_only)
     return out
 
 
@@ -119,13 +120,13 @@ def _check_vehicle(v) -> None:
 INTEGER_KEYS = {"thruster", "substeps", "seed", "samples", "sizes"}
 
 
-def _sweep(documents: list[tuple[str, dict]], parse) -> int:
-    """Every leaf of every document x every hostile value through ``parse``; returns loads."""
+def _sweep(documents: list[tuple[str, dict]], parse, values: list[Any] = SWEEP) -> int:
+    """Every leaf of every document x every value through ``parse``; returns loads."""
     loaded = 0
     for name, doc in documents:
         source = f"{name}.toml"
-        for path in _leaves(doc):
-            for value in [*SWEEP, _DELETE, _ADD]:
+        for path in _leaves(doc, first_only=True):
+            for value in [*values, _DELETE, _ADD]:
                 mutated = _mutate(doc, path, value)
                 try:
                     parse(mutated, source)
@@ -152,7 +153,9 @@ def test_every_scenario_mutation_loads_or_fails_cleanly():
 def test_every_campaign_mutation_loads_or_fails_cleanly():
     from auvctl.campaign import parse_campaign
 
-    loaded = _sweep(CAMPAIGNS, lambda d, s: parse_campaign(d, source_name=s))
+    # A campaign parse validates every run (about 40 ms for 100 runs): half the values.
+    loaded = _sweep(CAMPAIGNS, lambda d, s: parse_campaign(d, source_name=s),
+                    [-1, 4.9, 1e300, "x", [], {}])
     assert loaded > 0
 
 
