@@ -195,6 +195,11 @@ def run_thruster_test(
     # pieces (one ODE solve each).
     as_count(int(round(duration * samples_per_second)) + 1,
              "output samples (duration x samples_per_second + 1)")
+    if kind != "step" and period < 2.0 / samples_per_second:
+        raise InputError(
+            f"period [s]: expected at least two output samples per period "
+            f"({2.0 / samples_per_second:g} s at {samples_per_second:g} samples/s), got "
+            f"{period:g} s")
     if kind != "step" and duration / period * 4.0 > MAX_SEGMENTS:
         raise InputError(
             f"period [s]: {period:g} s over {duration:g} s makes {4.0 * duration / period:.3g} "

@@ -479,7 +479,8 @@ def test_detector_noise_that_cannot_be_meant_is_refused():
 @pytest.mark.parametrize("kwargs, match", [
     ({"kind": "step", "duration": 1e7}, "output samples .* expected a count in"),
     ({"kind": "square", "period": 1e300}, "output samples"),
-    ({"kind": "square", "period": 1e-3, "duration": 100.0}, "waveform pieces, more than"),
+    ({"kind": "square", "period": 0.02, "duration": 100.0}, "waveform pieces, more than"),
+    ({"kind": "square", "period": 1e-300}, "at least two output samples per period"),
 ])
 def test_thruster_test_sizes_are_checked(paper_vehicle, kwargs, match):
     from auvctl.exceptions import InputError

@@ -47,7 +47,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _fmt(values) -> str:
-    return " ".join(f"{v:9.3f}" for v in values)
+    # Fixed point for ordinary values; a huge one (a demand of 1e164 N) in exponent form.
+    return " ".join(f"{v:9.3f}" if abs(v) < 1e6 else f"{v:9.3g}" for v in values)
 
 
 def run(args: argparse.Namespace) -> int:
