@@ -92,15 +92,20 @@ def run(args: argparse.Namespace) -> int:
         fig = residual_plot(est.detector.history, j, fault_time, dets)
         written += [str(x) for x in save_figure(fig, out / f"residual_{names[j]}")]
     metrics = result.metrics()
+    from ..diagnostics import run_warnings
+
+    warnings = run_warnings(result)
     if args.json:
         print_json({"scenario": scenario.name, "detections": [d.describe() for d in dets],
                     "faults": [f.describe(names) for f in scenario.faults.faults],
                     "final_position_error_m": metrics["final_position_error_m"],
                     "max_position_error_m": metrics["max_position_error_norm_m"],
-                    "files": written})
+                    "warnings": warnings, "files": written})
         return 0
     print("\n".join(lines) if lines else "no fault and no declaration")
     print(f"max position error {metrics['max_position_error_norm_m']:.3f} m, final "
           f"{metrics['final_position_error_m']:.3f} m")
+    if warnings:
+        print("warning: this run looks broken: " + "; ".join(warnings))
     print("wrote " + ", ".join(written))
     return 0
