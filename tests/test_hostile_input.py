@@ -158,7 +158,10 @@ def test_tiny_voltage_limit_gives_finite_thrusts(paper_vehicle, V_limit, method)
     r = make_allocator(method, paper_vehicle).allocate([50, 0, 0, 0, 0, 10], health)
     assert np.all(np.isfinite(r.thrust)) and np.all(np.isfinite(r.voltage))
     # T1's bound at such a voltage is below 1e-6 of the strongest thruster's: it is given
-    # nothing, and T2 carries the surge demand alone (the pinv of the five others, exact).
+    # nothing, and T2 (y = -0.47 m) carries the 50 N of surge alone, adding 0.47 x 50 =
+    # 23.5 N m of yaw; T3 and T4 (x = +-0.8 m) make up the rest of the demanded 10 N m with
+    # the least-norm pair T3 = -T4 = -13.5 / 1.6 = -8.4375 N. The pseudo-inverse's
+    # round-off is ~1e-13 N; 1e-6 N is the allocators' MET_TOL scale.
     assert r.thrust[0] == 0.0
     np.testing.assert_allclose(r.thrust, [0, 50, -8.4375, 8.4375, 0, 0], atol=1e-6)
     assert r.status == "ok"
@@ -378,19 +381,18 @@ def write_campaign(tmp_path, extra="", times="[10.0]"):
     return path
 
 
-def test_random_campaign_with_200000_samples_is_refused_at_once(tmp_path):
-    import time
-
+def test_random_campaign_with_200000_samples_is_refused_at_once(tmp_path, monkeypatch):
+    import auvctl.campaign.spec as spec
     from auvctl.campaign import load_campaign
 
+    built = []
+    monkeypatch.setattr(spec, "run_scenario", lambda s: built.append(s))
     path = write_campaign(tmp_path, 'mode = "random"\nsamples = 200000',
                           "{min = 10.0, max = 400.0}")
-    t0 = time.perf_counter()
     with pytest.raises(ParameterError, match="samples: 200000 runs are more than max_runs"):
         load_campaign(path)
-    # Refused before any run is built: the base scenario's parse dominates (well under a
-    # second); building 200,000 runs took over a minute before the limit.
-    assert time.perf_counter() - t0 < 30
+    # Refused before any run is built (building 200,000 took over a minute before).
+    assert built == []
 
 
 def test_grid_campaign_size_is_checked_before_expansion(tmp_path):
