@@ -242,7 +242,7 @@ def test_thruster_number_must_be_whole(tmp_path, thruster):
     ('name = "qp"\nsolver_options = {tol_gap = 1}', "unknown Clarabel setting 'tol_gap'"),
     ('name = "qp"\npolish = 3', "polish: expected true or false"),
     ('name = "pinv"\ndof_weights = [0, 0, 0, 0, 0, 0]', "not all 0"),
-    ('name = "pinv"\nweights = [1e-300, 1, 1, 1, 1, 1]', "each in \\[1e-09, 1e\\+09\\]"),
+    ('name = "pinv"\nweights = [1e-300, 1, 1, 1, 1, 1]', "thrust weights .* in \\[1e-09, 1e\\+09\\]"),
 ])
 def test_allocator_options_are_checked_when_the_file_is_loaded(tmp_path, allocator, match):
     path = tmp_path / "s.toml"

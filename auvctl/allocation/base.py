@@ -481,12 +481,13 @@ class Allocator(ABC):
             w = np.ones(6)
         else:
             w = _as_weights(dof_weights, "dof_weights")
-            if (w.shape != (6,) or np.any(w < 0) or np.any(w > WEIGHT_RANGE[1])
-                    or np.any((w > 0) & (w < WEIGHT_RANGE[0])) or not np.any(w > 0)):
+            if (w.shape != (6,) or not np.all(np.isfinite(w)) or np.any(w < 0)
+                    or np.any(w > WEIGHT_RANGE[1]) or np.any((w > 0) & (w < WEIGHT_RANGE[0]))
+                    or not np.any(w > 0)):
                 raise InputError(
-                    f"dof_weights: expected 6 weights for X, Y, Z, K, M, N, each 0 or in "
-                    f"[{WEIGHT_RANGE[0]:g}, {WEIGHT_RANGE[1]:g}] and not all 0, got "
-                    f"{np.asarray(dof_weights).tolist()}"
+                    f"dof_weights: expected 6 finite non-negative weights for X, Y, Z, K, M, "
+                    f"N, each 0 or in [{WEIGHT_RANGE[0]:g}, {WEIGHT_RANGE[1]:g}] and not all "
+                    f"0, got {np.asarray(dof_weights).tolist()}"
                 )
         self.dof_weights = w
         self.healthy_state = ThrusterHealth.healthy(vehicle)
@@ -505,11 +506,11 @@ class Allocator(ABC):
         if weights is None:
             return np.ones(self.m)
         w = _as_weights(weights, "weights")
-        if (w.shape != (self.m,) or np.any(w < WEIGHT_RANGE[0])
-                or np.any(w > WEIGHT_RANGE[1])):
+        if (w.shape != (self.m,) or not np.all(np.isfinite(w))
+                or np.any(w < WEIGHT_RANGE[0]) or np.any(w > WEIGHT_RANGE[1])):
             raise InputError(
-                f"weights: expected {self.m} thrust weights (one per thruster, Eq. 18), each "
-                f"in [{WEIGHT_RANGE[0]:g}, {WEIGHT_RANGE[1]:g}], got "
+                f"weights: expected {self.m} finite positive thrust weights (one per "
+                f"thruster, Eq. 18) in [{WEIGHT_RANGE[0]:g}, {WEIGHT_RANGE[1]:g}], got "
                 f"{np.asarray(weights).tolist()}"
             )
         return w
@@ -746,14 +747,11 @@ class Allocator(ABC):
 
 
 def _as_weights(value: ArrayLike, name: str) -> NDArray[np.float64]:
-    """``value`` as a finite float array, else :class:`InputError`."""
+    """``value`` as a float array, else :class:`InputError` (the caller checks values)."""
     try:
-        w = np.array(value, dtype=float)
+        return np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
         raise InputError(f"{name}: expected a list of numbers, got {value!r}") from exc
-    if not np.all(np.isfinite(w)):
-        raise InputError(f"{name}: expected finite numbers, got {w.tolist()}")
-    return w
 
 
 def check_tau(tau: ArrayLike) -> NDArray[np.float64]:

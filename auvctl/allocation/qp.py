@@ -302,7 +302,10 @@ class QPFormulation:
         if free.any():
             Hff = self.H[np.ix_(free, free)]
             rhs = -(f[free] + self.H[np.ix_(free, ~free)] @ xp[~free])
-            xp[free] = np.linalg.solve(Hff, rhs)
+            try:
+                xp[free] = np.linalg.solve(Hff, rhs)
+            except np.linalg.LinAlgError:  # a singular active set: keep the solver's point
+                return None
         g = self.H @ xp + f
         tol = 1e-10 * (1.0 + float(np.max(np.abs(f))))
         if (np.any(np.abs(xp) > 1.0 + 1e-12) or np.any(g[upper] > tol)
