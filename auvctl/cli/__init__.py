@@ -30,6 +30,7 @@ COMMANDS: list[str] = [
     "linearize",
     "scenarios",
     "allocate",
+    "methods",
     "faults",
     "attainable",
     "campaign",
