@@ -19,7 +19,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from auvctl.allocation import STATUSES, make_allocator
+from auvctl.allocation import ALLOCATOR_NAMES, STATUSES, make_allocator
 from auvctl.exceptions import AuvctlError
 from auvctl.health import ThrusterHealth
 from auvctl.params import load_vehicle, parse_vehicle
@@ -102,11 +102,14 @@ def _check(result, health, V_max) -> None:
     assert result.status in STATUSES
 
 
-METHODS = ["pinv", "pinv-scaled", "fast-qp"]
+#: Every registered method but the closed forms (the paper's layout only) and the cvxpy
+#: ones (a compile per random vehicle; they are fuzzed on the paper's vehicle below).
+METHODS = [n for n in ALLOCATOR_NAMES if n not in ("closed-form", "qp", "lp-error",
+                                                    "lp-thrust")]
 
 
 @pytest.mark.parametrize("method", METHODS)
-@FUZZ
+@settings(FUZZ, max_examples=25)  # x 11 methods
 @given(data=st.data())
 def test_random_vehicles_health_and_demands(method, data):
     vehicle = data.draw(vehicles())
@@ -124,8 +127,7 @@ def test_random_vehicles_health_and_demands(method, data):
 
 
 PAPER = load_vehicle("paper-auv")
-PAPER_ALLOCATORS = {name: make_allocator(name, PAPER)
-                    for name in ("pinv", "pinv-scaled", "closed-form", "qp", "fast-qp")}
+PAPER_ALLOCATORS = {name: make_allocator(name, PAPER) for name in ALLOCATOR_NAMES}
 
 
 @settings(FUZZ, max_examples=60)
@@ -144,7 +146,7 @@ def test_paper_vehicle_every_method(health, tau, method):
 @settings(FUZZ, max_examples=40)
 @given(health=healths(PAPER),
        taus=st.lists(st.lists(ANY_FLOAT, min_size=6, max_size=6), min_size=1, max_size=5),
-       method=st.sampled_from(["pinv", "pinv-scaled", "fast-qp"]))
+       method=st.sampled_from(METHODS))
 def test_batches(health, taus, method):
     try:
         b = PAPER_ALLOCATORS[method].allocate_batch(taus, health)

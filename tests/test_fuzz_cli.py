@@ -60,6 +60,7 @@ BASE: dict[str, list[str]] = {
     "attainable": ["attainable", "--demands", "5"],
     "campaign": ["campaign", "TINY_CAMPAIGN.toml", "--workers", "1", "--no-figures",
                  "--overwrite"],
+    "methods": ["methods", "--failed", "1", "--inside", "5", "--outside", "5"],
     "detect": ["detect", "paper-case2", "--set", "duration=3", "--set", "faults.0.time=1",
                "--set", "faults.1.time=2"],
 }
@@ -67,7 +68,7 @@ BASE: dict[str, list[str]] = {
 #: studies take minutes, listing the campaigns loads each of them, a scheduler address
 #: waits for its timeout; they have their own tests).
 SKIP = {("report", "--quick"), ("report", "--only"), ("campaign", "--list"),
-        ("campaign", "--scheduler")}
+        ("campaign", "--scheduler"), ("methods", "--closed-loop")}
 
 #: One fault-free run of 2 s: a campaign that finishes in about a second.
 TINY_CAMPAIGN = """
