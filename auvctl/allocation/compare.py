@@ -74,8 +74,11 @@ def random_demands(n: int, amplitude: ArrayLike, seed: int = 0) -> NDArray[np.fl
     seed : int, default 0
         Seed of :func:`numpy.random.default_rng`.
     """
-    rng = np.random.default_rng(seed)
-    return rng.uniform(-1.0, 1.0, (n, 6)) * np.asarray(amplitude, dtype=float)
+    from .._validate import as_count, make_rng
+
+    rng = make_rng(seed)
+    return (rng.uniform(-1.0, 1.0, (as_count(n, "n (number of demands)"), 6))
+            * np.asarray(amplitude, dtype=float))
 
 
 def attainable_demands(vehicle: Vehicle, n: int, seed: int = 0, scale: float = 1.0,

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from .._validate import make_rng
 from ..health import ThrusterHealth
 from ..params import Vehicle
 from ..tables import Table
@@ -202,7 +203,7 @@ def compare_methods(
                "us per call: wall time on a shared 2-core machine; ratios between methods "
                "are meaningful, absolute values vary by about 2x between runs"))
     result = MethodComparison(table=table)
-    rng = np.random.default_rng(seed)
+    rng = make_rng(seed)
     for k, (label, h) in enumerate(healths):
         inside = attainable_demands(vehicle, n_inside, seed=seed + 1 + k, health=h)
         outside = _outside_demands(vehicle, h, n_outside, rng)

@@ -6,6 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from .._validate import make_rng
 from ..params import Vehicle
 from ..thruster import per_thruster
 
@@ -36,7 +37,7 @@ def perturb_vehicle(vehicle: Vehicle, uncertainty: float, seed: int) -> Vehicle:
     """
     if uncertainty == 0:
         return vehicle
-    rng = np.random.default_rng(seed)
+    rng = make_rng(seed)
     m = vehicle.n_thrusters
 
     def factor(size: int) -> np.ndarray:

@@ -14,6 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._validate import make_rng
 from ..exceptions import ParameterError
 from ..params import Vehicle
 from ..thruster import TWO_PI, ThrusterParams, thrust_to_voltage
@@ -67,7 +68,7 @@ def run_detector(
     e_i = np.empty((N, m))
     e_n = np.empty((N, m))
     for j, seed in enumerate(seeds):
-        rng = np.random.default_rng(int(seed))
+        rng = make_rng(int(seed), "noise seed")
         e = rng.standard_normal((N, 2))
         e_i[:, j], e_n[:, j] = e[:, 0], e[:, 1]
     i_meas = run.current + noise[0] * e_i
