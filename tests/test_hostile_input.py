@@ -91,13 +91,16 @@ def test_huge_demand_is_allocated_not_a_traceback():
     (["faults", "--samples", "100000000000"], "expected a count in [0, 1000000]"),
     (["attainable", "--demands", "-5"], "expected a count in [0, 1000000], got -5"),
     (["attainable", "--seed", "-3"], "seed: expected a non-negative integer"),
+    (["methods", "--seed", "-1", "--failed", "1", "--inside", "5", "--outside", "5"],
+     "seed: expected a non-negative integer, got -1"),
 ])
 def test_negative_seeds_and_counts_are_one_line(tmp_path, monkeypatch, argv, expected):
     monkeypatch.chdir(tmp_path)
     rc, _, err = cli(argv)
     assert rc == 2
     assert expected in one_error_line(err, argv[0])
-    assert not (tmp_path / "out").exists()  # refused before writing anything
+    # Refused before writing anything (methods creates its folder first; nothing in it).
+    assert not any(p.is_file() for p in (tmp_path / "out").rglob("*"))
 
 
 def test_an_unexpected_exception_is_one_line_with_exit_3(monkeypatch):
