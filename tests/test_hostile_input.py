@@ -79,8 +79,9 @@ def test_huge_demand_is_allocated_not_a_traceback():
     import json
 
     results = json.loads(out)["results"]
-    assert {r["method"] for r in results} == {"pinv", "pinv-scaled", "closed-form", "qp",
-                                              "fast-qp"}
+    from auvctl.allocation import ALLOCATOR_NAMES
+
+    assert {r["method"] for r in results} == set(ALLOCATOR_NAMES)  # every method ran
     for r in results:
         assert r["status"] in ("saturated", "fallback", "dof_lost")
         assert all(math.isfinite(x) for x in r["thrust_N"] + r["voltage_V"])
