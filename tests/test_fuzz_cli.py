@@ -5,7 +5,7 @@ For each command of :data:`auvctl.cli.COMMANDS`, the options are read from its o
 subset of them with values a careless or hostile user types: negative, zero, huge, NaN,
 infinite, non-numeric, a path that is not a file, a non-UTF-8 file. The property: the
 command returns 0, or argparse exits with 2 (its usage error), or the command prints exactly
-one line ``auvctl <command>: error: ...`` and returns 2. A traceback, any other exit
+one line ``auvctl <command>: error: ...`` (besides any ``warning:`` lines) and returns 2. A traceback, any other exit
 status (3 is the CLI's "internal error") or more than one line of error fails the test.
 
 Every command runs in its own temporary folder. Each command is given a cheap base
@@ -143,7 +143,8 @@ def test_hostile_arguments(command, data, sandbox):
     rc, err = _run(argv)
     if rc == -1:  # argparse refused the arguments with its usage message
         return
-    lines = [ln for ln in err.splitlines() if ln.strip()]
+    # Warnings (e.g. simulate's check of the sampled loop) may precede the error line.
+    lines = [ln for ln in err.splitlines() if ln.strip() and ": warning: " not in ln]
     if rc == 0:
         return
     assert rc == 2, f"{argv}: exit {rc}: {err}"

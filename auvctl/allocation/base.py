@@ -423,7 +423,9 @@ class AllocationSetup:
             out = self._left_null_T @ (tau / scale)
             if float(out @ out) > RANGE_TOL * RANGE_TOL:
                 u = self.left_null @ out
-                dofs = [f"{DOF_NAMES[j]} ({u[j] * scale:+.4g})" for j in range(6)
+                # Shown with the sign of the residual B T - tau (what is missing: -u), the
+                # convention of AllocationResult.residual; u is relative to ``scale``.
+                dofs = [f"{DOF_NAMES[j]} ({-u[j] * scale:+.4g})" for j in range(6)
                         if abs(u[j]) > RANGE_TOL]
                 why = []
                 if self.lost_dofs:
@@ -431,8 +433,9 @@ class AllocationSetup:
                 if self.coupled_dofs:
                     why.append("coupled: " + ", ".join(self.coupled_dofs))
                 return "dof_lost", (
-                    "the demand has a component the working thrusters cannot produce: "
-                    + ", ".join(dofs) + f" [N, N m] ({self.describe_failed()}; "
+                    "the demand has a component the working thrusters cannot produce, "
+                    "outside their range, as residual (achieved - demand): " + ", ".join(dofs)
+                    + f" [N, N m] ({self.describe_failed()}; "
                     + "; ".join(why) + "); the rest is allocated"
                 )
         worst = float(abs(residual).max())
