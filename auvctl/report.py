@@ -1,22 +1,33 @@
-"""The report: run every study and write a self-contained HTML page of their results.
+"""The report: run every study and write a self-contained folder of their results.
 
 ``auvctl report --out DIR`` calls :func:`build_report`. Each study writes into its own
 subfolder ``DIR/<key>/``; ``DIR/index.html`` shows every figure with its caption and, where
-the paper shows the same thing, the paper's statement beside ours, then every table. A study
+the paper shows the same thing, the paper's statement beside ours, then every table. The folder is
+self-contained: the page links only to files inside it (relative links, no script, no
+font or style from the network), so ``DIR`` can be copied or zipped and opened offline. A study
 that fails does not stop the others: its section says what went wrong, and
 :func:`build_report` returns the failures so the CLI can exit non-zero.
+
+The report is written into a staging folder inside ``DIR`` and swapped into place at the end
+(:func:`auvctl._files.swap_into`): an interrupted run, or one killed, leaves the previous
+report in ``DIR`` whole.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
 import html
+import inspect
+import re
+import shutil
+import tempfile
 import time
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ._files import swap_into, write_text
 from ._version import __version__
 from .studies import STUDIES, StudyResult, load_study
 
@@ -29,17 +40,27 @@ h1 { font-size: 1.7rem; } h2 { margin-top: 2.5rem; border-bottom: 1px solid #ddd
 figure { margin: 1.5rem 0; } figure img { max-width: 100%; border: 1px solid #eee; }
 figcaption { font-size: 0.95rem; color: #333; }
 figcaption .paper { display: block; color: #555; font-style: italic; }
-table { border-collapse: collapse; margin: 1rem 0; font-size: 0.9rem; }
+table { border-collapse: collapse; margin: 1rem 0; font-size: 0.9rem; max-width: 100%; }
 caption { caption-side: top; text-align: left; font-weight: 600; padding-bottom: 0.3rem; }
 caption .note { display: block; font-weight: normal; font-size: 0.85rem; color: #555; }
-td, th { border: 1px solid #ccc; padding: 0.25rem 0.5rem; text-align: right; }
+td, th { border: 1px solid #ccc; padding: 0.25rem 0.5rem; text-align: right;
+         vertical-align: top; }
+th { overflow-wrap: break-word; }
 td:first-child, th:first-child { text-align: left; }
-.table-wrap { overflow-x: auto; max-width: 100%; } .table-wrap td { white-space: nowrap; }
+.table-wrap { max-width: 100%; overflow-x: auto; }
+.table-wrap.wide table { font-size: 0.75rem; }
+table.comparisons { width: 100%; }
+table.comparisons td, table.comparisons th { text-align: left; }
+table.comparisons td.num { text-align: right; white-space: nowrap; }
+table.comparisons td.note { width: 45%; }
 details { margin: 1rem 0; } summary { cursor: pointer; font-weight: 600; }
 th { background: #f4f4f4; } .failed { color: #a00; } nav li { margin: 0.2rem 0; }
 .meta { color: #666; font-size: 0.9rem; }
 """
 
+
+#: Tables with more columns than this are set in a smaller font.
+_WIDE_TABLE_COLUMNS = 10
 
 #: Tables longer than this are folded (HTML ``<details>``) so the page stays readable.
 _LONG_TABLE_ROWS = 20
@@ -68,7 +89,9 @@ class ReportOutcome:
 
 
 def build_report(out: Path, quick: bool = False, studies: list[str] | None = None,
-                 progress: Callable[[str], None] | None = None) -> ReportOutcome:
+                 progress: Callable[[str], None] | None = None,
+                 on_step: Callable[[str, str], None] | None = None,
+                 workers: int = 1) -> ReportOutcome:
     """Run the studies and write ``out/index.html``.
 
     Parameters
@@ -81,29 +104,136 @@ def build_report(out: Path, quick: bool = False, studies: list[str] | None = Non
         Keys of the studies to run (default: all of :data:`auvctl.studies.STUDIES`).
     progress : callable, optional
         Called with each study's key when it has finished (the CLI advances a progress bar).
+    on_step : callable, optional
+        Called as ``on_step(key, message)`` when a study starts (message ``"started"``) and
+        whenever it reports inner progress (e.g. ``"horizontal-faults: 37/100 runs"``); the
+        study receives it as its ``progress`` argument.
+    workers : int, default 1
+        Studies run at once, each in its own process (1: one after the other in this
+        process). The page lists them in the order of ``studies`` either way.
 
     Returns
     -------
     ReportOutcome
+
+    Notes
+    -----
+    Everything is written into a staging folder ``out/.staging.*`` first; only when every
+    study has run are the study folders and ``index.html`` swapped into ``out``. If the
+    call is interrupted (``KeyboardInterrupt``, SIGTERM through the CLI) or killed, ``out``
+    keeps the previous report whole; staging left over by a kill is removed by the next
+    call.
     """
     start = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    keys = list(STUDIES if studies is None else studies)
-    outcome = ReportOutcome(index=out / "index.html")
-    for key in keys:
-        folder = out / key
-        folder.mkdir(exist_ok=True)
-        try:
-            outcome.results.append(load_study(key).run(folder, quick=quick))
-        except Exception as exc:  # a failing study must not lose the others' results
-            outcome.failures[key] = f"{type(exc).__name__}: {exc}"
-            (folder / "error.txt").write_text(traceback.format_exc())
+    for leftover in [*out.glob(".staging.*"), *out.glob(".old.*")]:  # from a killed run
+        shutil.rmtree(leftover, ignore_errors=True)
+    keys = list(dict.fromkeys(STUDIES if studies is None else studies))
+    staging = Path(tempfile.mkdtemp(prefix=".staging.", dir=out))
+    outcome = ReportOutcome(index=staging / "index.html")
+    done: dict[str, StudyResult] = {}
+
+    def record(key: str, result: StudyResult | None, error: str, tb: str) -> None:
+        if result is not None:
+            done[key] = result
+        else:  # a failing study must not lose the others' results
+            outcome.failures[key] = error
+            write_text(staging / key / "error.txt", tb)
         if progress is not None:
             progress(key)
-    outcome.wall_time_s = time.perf_counter() - start
-    write_index(outcome, quick)
+
+    try:
+        for key in keys:
+            (staging / key).mkdir()
+        if workers <= 1 or len(keys) <= 1:
+            for key in keys:
+                record(key, *_run_study(key, staging / key, quick, on_step))
+        else:
+            _run_parallel(keys, staging, quick, on_step, workers, record)
+        outcome.results = [done[key] for key in keys if key in done]
+        outcome.wall_time_s = time.perf_counter() - start
+        write_index(outcome, quick)
+        swap_into(staging, out, [*keys, "index.html"])
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    outcome.index = out / "index.html"
     return outcome
+
+
+def _breakable_headers(table_html: str) -> str:
+    """Let column names such as ``omega_n_coupled_rad_s`` wrap after each underscore."""
+    return re.sub(r"<th>([^<]*)</th>",
+                  lambda m: "<th>" + m.group(1).replace("_", "_<wbr>") + "</th>", table_html)
+
+
+def _run_study(key: str, folder: Path, quick: bool,
+               on_step: Callable[[str, str], None] | None
+               ) -> tuple[StudyResult | None, str, str]:
+    """Run one study; return ``(result, "", "")`` or ``(None, error, traceback)``."""
+    try:
+        study = load_study(key)
+        if on_step is None:
+            return study.run(folder, quick=quick), "", ""
+        on_step(key, "started")
+        if "progress" not in inspect.signature(study.run).parameters:
+            return study.run(folder, quick=quick), "", ""  # a study without inner progress
+        return study.run(folder, quick=quick,
+                         progress=lambda message: on_step(key, message)), "", ""
+    except Exception as exc:  # noqa: BLE001 - reported as the study's failure
+        return None, f"{type(exc).__name__}: {exc}", traceback.format_exc()
+
+
+def _run_parallel(keys: list[str], out: Path, quick: bool,
+                  on_step: Callable[[str, str], None] | None, workers: int,
+                  record: Callable[[str, StudyResult | None, str, str], None]) -> None:
+    """Run the studies over ``workers`` processes; their progress comes back by a queue."""
+    import multiprocessing
+    import queue as queue_module
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    ctx = multiprocessing.get_context("forkserver")
+    # The workers fork from a server that has imported the studies' common code and loaded
+    # the compiled closed loop once.
+    ctx.set_forkserver_preload(["auvctl.report", "auvctl.campaign.preload"])
+    with ctx.Manager() as manager:
+        messages = manager.Queue() if on_step is not None else None
+        put = None if messages is None else _Forward(messages)
+
+        def drain() -> None:
+            while messages is not None:
+                try:
+                    key, message = messages.get_nowait()
+                except queue_module.Empty:
+                    return
+                on_step(key, message)  # type: ignore[misc]
+
+        with ProcessPoolExecutor(max_workers=min(workers, len(keys)), mp_context=ctx) as pool:
+            futures = {pool.submit(_run_study, key, out / key, quick, put): key
+                       for key in keys}
+            pending = set(futures)
+            while pending:
+                finished, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
+                drain()
+                for fut in finished:
+                    key = futures[fut]
+                    try:
+                        result = fut.result()
+                    except Exception as exc:  # noqa: BLE001 - the worker process died
+                        result = (None, f"{type(exc).__name__}: {exc}", repr(exc))
+                    record(key, *result)
+            drain()
+
+
+class _Forward:
+    """``on_step`` for a study in another process: puts ``(key, message)`` on a queue."""
+
+    def __init__(self, messages: object) -> None:
+        self.messages = messages
+
+    def __call__(self, key: str, message: str) -> None:
+        self.messages.put((key, message))  # type: ignore[attr-defined]
 
 
 def _figure_html(key: str, fig) -> str:
@@ -153,16 +283,20 @@ def write_index(outcome: ReportOutcome, quick: bool) -> Path:
         parts.append(f"<p>{html.escape(r.intro)}</p>")
         if r.comparisons:
             rows = "".join(
-                f"<tr><td style='text-align:left'>{html.escape(c.quantity)}</td>"
-                f"<td>{html.escape(c.ours)}</td><td>{html.escape(c.paper)}</td>"
-                f"<td style='text-align:left'>{html.escape(c.note)}</td></tr>"
+                f"<tr><td>{html.escape(c.quantity)}</td>"
+                f"<td class='num'>{html.escape(c.ours)}</td><td>{html.escape(c.paper)}</td>"
+                f"<td class='note'>{html.escape(c.note)}</td></tr>"
                 for c in r.comparisons)
-            parts.append("<div class='table-wrap'><table><caption>Ours beside the paper"
+            parts.append("<div class='table-wrap'><table class='comparisons'><caption>"
+                         "Ours beside the paper"
                          "</caption><thead><tr><th>quantity</th><th>ours</th><th>paper</th>"
                          f"<th>note</th></tr></thead><tbody>{rows}</tbody></table></div>")
         parts.extend(_figure_html(r.key, f) for f in r.figures)
         for t in r.tables:
-            block = f"<div class='table-wrap'>{t.table.to_html()}</div>"
+            # Text wraps at spaces, numbers never break; a table of many columns is set
+            # smaller so it fits a page, and only scrolls on its own on a narrow screen.
+            wide = " wide" if len(t.table.columns) > _WIDE_TABLE_COLUMNS else ""
+            block = f"<div class='table-wrap{wide}'>{_breakable_headers(t.table.to_html())}</div>"
             if len(t.table.rows) > _LONG_TABLE_ROWS:  # keep the page readable: fold long tables
                 block = (f"<details><summary>{html.escape(t.table.caption or t.stem)} "
                          f"({len(t.table.rows)} rows)</summary>{block}</details>")
@@ -175,5 +309,5 @@ def write_index(outcome: ReportOutcome, quick: bool) -> Path:
                      f"<p class='failed'>{html.escape(message)}</p>"
                      f"<p>Traceback: <a href='{key}/error.txt'>{key}/error.txt</a></p></section>")
     parts.append("</body></html>")
-    outcome.index.write_text("\n".join(parts))
+    write_text(outcome.index, "\n".join(parts))
     return outcome.index

@@ -16,6 +16,7 @@ Two kinds of run, both integrating the rotor physics of :mod:`auvctl.thruster`:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -23,14 +24,16 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
+from . import simulation_kernel as kernel
+from ._files import atomic_write
 from ._validate import as_count
 from .exceptions import InputError
 from .faults import ThrusterCondition, condition_for
 from .thruster import (
     ThrusterParams,
     armature_current,
+    current_limited_voltage,
     electrical_power,
-    rotor_step,
     steady_speed,
     thrust,
     thruster_rhs,
@@ -107,6 +110,8 @@ class ThrusterTestResult:
         Armature current [A].
     power : (k,) ndarray
         Electrical power [W].
+    current_limit : float or None
+        Driver current limit of the run [A]; ``None``: none (the paper's driver).
     """
 
     kind: str
@@ -118,6 +123,7 @@ class ThrusterTestResult:
     thrust: NDArray[np.float64]
     current: NDArray[np.float64]
     power: NDArray[np.float64]
+    current_limit: float | None = None
 
     def columns(self) -> dict[str, NDArray[np.float64]]:
         """The time series keyed by CSV column name (with units)."""
@@ -129,8 +135,9 @@ class ThrusterTestResult:
     def to_csv(self, path: str) -> None:
         """Write the time series as CSV with a header row of names and units."""
         cols = self.columns()
-        np.savetxt(path, np.column_stack(list(cols.values())), delimiter=",",
-                   header=",".join(cols), comments="", fmt="%.9g")
+        with atomic_write(path) as fh:
+            np.savetxt(fh, np.column_stack(list(cols.values())), delimiter=",",
+                       header=",".join(cols), comments="", fmt="%.9g")
 
 
 #: Most pieces (quarter or half periods, each one ODE solve) a test waveform may have; the
@@ -146,6 +153,7 @@ def run_thruster_test(
     duration: float | None = None,
     samples_per_second: float = 200.0,
     n0: float = 0.0,
+    current_limit: float | None = None,
 ) -> ThrusterTestResult:
     """Integrate one thruster's rotor dynamics under a voltage waveform.
 
@@ -166,6 +174,10 @@ def run_thruster_test(
         Output sampling rate [1/s].
     n0 : float, default 0
         Initial propeller speed [rps].
+    current_limit : float, optional
+        Driver current limit [A] (:func:`auvctl.thruster.current_limited_voltage`); the
+        default ``None`` is the paper's driver, without one. With a limit, ``voltage`` in
+        the result is what the driver applies.
 
     Returns
     -------
@@ -219,12 +231,14 @@ def run_thruster_test(
         mid = 0.5 * (t0 + t1)
         if kind == "triangle":
             def rhs(t, n):
-                return thruster_rhs(t, n, applied(np.array([t]))[0], p)
+                V_t = applied(np.array([t]))[0]
+                return thruster_rhs(t, n, current_limited_voltage(n, V_t, p, current_limit), p)
         else:
             v_seg = float(applied(np.array([mid]))[0])
 
             def rhs(t, n, v_seg=v_seg):
-                return thruster_rhs(t, n, v_seg, p)
+                return thruster_rhs(t, n, current_limited_voltage(n, v_seg, p, current_limit),
+                                    p)
         mask = (t_out >= t0) & ((t_out < t1) | (t1 == duration))
         t_eval = np.union1d(t_out[mask], [t1])
         sol = solve_ivp(rhs, (t0, t1), [n_start], t_eval=t_eval, rtol=1e-10, atol=1e-10)
@@ -235,10 +249,12 @@ def run_thruster_test(
     V = applied(t_out)
     if kind == "square":
         V[-1] = applied(np.array([0.5 * (corners[-2] + corners[-1])]))[0]
+    V = current_limited_voltage(n_out, V, p, current_limit)
     return ThrusterTestResult(
         kind=kind, amplitude=float(amplitude), period=float(period), t=t_out, voltage=V,
         speed=n_out, thrust=thrust(n_out, p), current=armature_current(n_out, V, p),
         power=electrical_power(n_out, V, p),
+        current_limit=None if current_limit is None else float(current_limit),
     )
 
 
@@ -316,7 +332,9 @@ def simulate_thrusters(
     ``plant`` holds ``(m,)`` arrays, in their parameters). The rotor is integrated by RK4
     with 2.5 ms steps -- independently of the detector's own model, which uses the
     closed-form solution -- and the fault, if any, switches the condition at ``t_fault``
-    exactly (the interval is split there).
+    exactly (the interval is split there). The loop runs compiled
+    (:func:`auvctl.simulation_kernel.rotor_series_rk4`, the arithmetic of
+    :func:`auvctl.thruster.rotor_step`).
 
     Parameters
     ----------
@@ -347,28 +365,14 @@ def simulate_thrusters(
     nominal = ThrusterCondition.nominal(m)
     faulty = condition_for(m, {j: fault for j in range(m)}) if fault else nominal
     n = np.zeros((N, m))
-    cur = np.zeros((N, m))
-    plant_R = {id(nominal): nominal.resistance_params(plant),
-               id(faulty): faulty.resistance_params(plant)}
-
-    def current(cond: ThrusterCondition, nk: NDArray, Vk: NDArray) -> NDArray:
-        return armature_current(nk, Vk, plant_R[id(cond)])
-
-    coef = {id(nominal): nominal.rotor_coefficients(plant),
-            id(faulty): faulty.rotor_coefficients(plant)}
-    for k in range(1, N):
-        t0, t1 = t[k - 1], t[k]
-        x = n[k - 1]
-        pieces = [(t0, t1, nominal if t_fault is None or t0 < t_fault - 1e-12 else faulty)]
-        if fault and t_fault is not None and t0 < t_fault < t1 - 1e-12:
-            pieces = [(t0, t_fault, nominal), (t_fault, t1, faulty)]
-        elif fault and t_fault is not None and t0 >= t_fault - 1e-12:
-            pieces = [(t0, t1, faulty)]
-        for a_, b_, cond in pieces:
-            x = rotor_step(x, V[k], coef[id(cond)], b_ - a_, jammed=cond.jammed,
-                           max_step=0.0025)
-        n[k] = x
-        cond = pieces[-1][2]
-        cur[k] = current(cond, x, V[k])
-    cur[0] = current(nominal, n[0], V[0])
+    conds = (nominal, faulty)
+    coef = np.ascontiguousarray([[np.broadcast_to(np.asarray(x, float), (m,))
+                                  for x in cond.rotor_coefficients(plant)] for cond in conds])
+    jammed = np.ascontiguousarray([cond.jammed for cond in conds])
+    late = np.zeros(N, dtype=bool)  # the faulty plant at the end of interval k
+    kernel.rotor_series_rk4(np.ascontiguousarray(V), float(dt), coef, jammed,
+                            math.inf if not fault or t_fault is None else float(t_fault),
+                            0.0025, n, late)
+    cur = np.where(late[:, None], armature_current(n, V, faulty.resistance_params(plant)),
+                   armature_current(n, V, nominal.resistance_params(plant)))
     return ThrusterRun(t, V, n, cur, t_fault if fault else None)

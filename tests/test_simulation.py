@@ -16,6 +16,7 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
+from auvctl import simulation_kernel
 from auvctl.allocation import make_allocator
 from auvctl.exceptions import ParameterError, SimulationError
 from auvctl.faults import (
@@ -30,7 +31,6 @@ from auvctl.guidance import PAPER_WAYPOINTS, WaypointPath
 from auvctl.results import SIGNALS, SimulationResult
 from auvctl.simulation import (
     SimulationOptions,
-    _vehicle_rhs_scalar,
     simulate,
 )
 from auvctl.thruster import rotor_speed_zoh, steady_speed, thruster_rhs
@@ -109,8 +109,23 @@ def test_rotor_closed_form_on_the_paper_thruster(paper_vehicle):
 
 
 # ---------------------------------------------------------------------------------------
-# Scalar vehicle right-hand side
+# Compiled vehicle right-hand side
 # ---------------------------------------------------------------------------------------
+def _vehicle_rhs_scalar(model, current):
+    """``f(x, tau) -> x_dot`` of the compiled loop (auvctl.simulation_kernel.vehicle_rhs)."""
+    v = model.vehicle
+    vp = simulation_kernel.vehicle_vector(model.M, model.M_inv, v.linear_damping,
+                                          v.quadratic_damping, v.weight, v.buoyancy, v.r_G,
+                                          v.r_B, np.asarray(current, float))
+
+    def f(x, tau):
+        out = np.empty(12)
+        simulation_kernel.vehicle_rhs(np.asarray(x, float), np.asarray(tau, float), vp, out)
+        return out
+
+    return f
+
+
 @pytest.mark.parametrize("current", [(0.0, 0.0, 0.0), (0.3, -0.2, 0.05)])
 def test_scalar_vehicle_rhs_equals_the_model(paper_model, current):
     f = _vehicle_rhs_scalar(paper_model, current)
@@ -420,6 +435,7 @@ def test_figures_are_labelled_and_mark_the_faults(short_runs):
         error_comparison_plot,
         error_plot,
         path_plot,
+        plan_plot,
         thrust_plot,
     )
 
@@ -430,12 +446,25 @@ def test_figures_are_labelled_and_mark_the_faults(short_runs):
     assert lo > hi                                   # depth drawn downwards
     fig = thrust_plot(r)
     panels = [a for a in fig.axes if a.get_visible()]
-    assert [a.get_title(loc="left") for a in panels] == ["T1", "T2", "T3", "T4", "T5", "T6"]
+    # One panel per thruster; a faulty thruster's title names its fault.
+    assert [a.get_title(loc="left").split(":")[0] for a in panels] == [
+        "T1", "T2", "T3", "T4", "T5", "T6"]
+    faulty = {f.thruster for f in r.faults}
+    assert {a.get_title(loc="left").split(":")[0] for a in panels
+            if "fault at" in a.get_title(loc="left")} == faulty
     assert all(a.get_ylabel().endswith("[N]") for a in panels)
-    # Two dotted fault lines (3.03 s, 7.57 s) on every panel.
+    # Two fault lines (3.03 s, 7.57 s) on every panel.
     for a in panels:
-        xs = sorted(ln.get_xdata()[0] for ln in a.get_lines() if ln.get_linestyle() == ":")
+        xs = sorted(ln.get_xdata()[0] for ln in a.get_lines() if ln.get_gid() == "fault")
         assert_allclose(xs, [3.03, 7.57])
+    # Plan view: one heading arrow per mark, pointing along the body x axis (north for
+    # psi = 0, so (east, north) components (sin psi, cos psi)).
+    ax_plan = plan_plot(r, n_marks=10)
+    q = next(c for c in ax_plan.collections if c.__class__.__name__ == "Quiver")
+    k = np.linspace(0, len(r.t) - 1, 10).round().astype(int)
+    assert_allclose(q.U, np.sin(r.eta[k, 5]), atol=1e-12)
+    assert_allclose(q.V, np.cos(r.eta[k, 5]), atol=1e-12)
+    assert ax_plan.get_xlabel() == "y (east) [m]"
     fig2 = error_plot(r)
     assert sorted(a.get_ylabel().split(" ")[0] for a in fig2.axes) == sorted([
         "x", "y", "z", "roll", "pitch", "heading"])

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from .._files import atomic_path
 from ..exceptions import ParameterError
 from ..tables import Table
 
@@ -32,6 +33,7 @@ __all__ = [
     "NONDETERMINISTIC",
     "JSONL",
     "TABLE",
+    "LATER_COLUMNS",
     "read_rows",
     "read_table",
     "write_table",
@@ -41,6 +43,11 @@ __all__ = [
 JSONL = "runs.jsonl"
 #: Stem of the result table (``campaign.csv``, ``campaign.parquet``).
 TABLE = "campaign"
+#: Columns added after the first tables were written (strategies, swept settings,
+#: cross-track and per-axis errors); :func:`read_table` accepts a table without them.
+LATER_COLUMNS: tuple[str, ...] = (
+    "strategy", "setting", "max_cross_track_m", "max_heading_deviation_after_fault_rad",
+    "max_abs_error_x_m", "max_abs_error_y_m", "max_abs_error_z_m")
 
 
 @dataclass
@@ -78,6 +85,11 @@ class RunRow:
         Constant ocean current, NED [m/s].
     parameter_uncertainty : float
         Relative sd of the plant's coefficients about the model [-].
+    strategy : str
+        Fault-tolerance strategy (:data:`auvctl.strategy.STRATEGIES`), ``""`` when the
+        campaign varies allocators instead.
+    setting : str
+        Label of the swept setting (``[axes] settings``), ``""`` without one.
     status : str
         ``"ok"``, ``"stopped"`` (the run ended early: every thruster lost) or ``"error"``.
     error : str
@@ -94,7 +106,15 @@ class RunRow:
     rms_position_error_m : float
         Norm of the per-axis RMS position errors [m].
     max_abs_heading_error_rad : float
-        Largest absolute heading error [rad].
+        Largest absolute heading error [rad], from the heading reference (which a
+        fault-aware guidance commands).
+    max_cross_track_m : float
+        Largest distance from the vehicle to the geometric path [m].
+    max_heading_deviation_after_fault_rad : float
+        Largest absolute heading error from the first fault on [rad] (the whole run
+        without faults).
+    max_abs_error_x_m, max_abs_error_y_m, max_abs_error_z_m : float
+        Largest absolute position error per axis [m].
     saturated_time_s : float
         Time with at least one thruster saturated [s].
     energy_J : float
@@ -125,6 +145,8 @@ class RunRow:
     current_east_m_s: float | None = None
     current_down_m_s: float | None = None
     parameter_uncertainty: float | None = None
+    strategy: str | None = None
+    setting: str | None = None
     status: str | None = None
     error: str | None = None
     success: bool | None = None
@@ -133,6 +155,11 @@ class RunRow:
     max_position_error_after_fault_m: float | None = None
     rms_position_error_m: float | None = None
     max_abs_heading_error_rad: float | None = None
+    max_cross_track_m: float | None = None
+    max_heading_deviation_after_fault_rad: float | None = None
+    max_abs_error_x_m: float | None = None
+    max_abs_error_y_m: float | None = None
+    max_abs_error_z_m: float | None = None
     saturated_time_s: float | None = None
     energy_J: float | None = None
     detections: str | None = None
@@ -286,7 +313,8 @@ def write_table(rows: Sequence[Mapping[str, Any]], stem: str | Path) -> list[Pat
         import pyarrow.parquet as pq
     except ImportError:
         return paths
-    pq.write_table(pa.Table.from_pylist(plain), stem.with_suffix(".parquet"))
+    with atomic_path(stem.with_suffix(".parquet")) as tmp:
+        pq.write_table(pa.Table.from_pylist(plain), tmp)
     paths.append(stem.with_suffix(".parquet"))
     return paths
 
@@ -313,7 +341,10 @@ def read_table(path: str | Path) -> list[dict]:
     with path.open(newline="") as fh:
         reader = csv.DictReader(fh)
         header = tuple(reader.fieldnames or ())
-        if header != COLUMNS:
+        # A table written before the columns of LATER_COLUMNS existed reads back with
+        # them None; any other difference is not a campaign table.
+        if header != COLUMNS and header != tuple(c for c in COLUMNS
+                                                 if c not in LATER_COLUMNS):
             raise ParameterError(f"{path}: not a campaign table (expected the columns "
                                  f"{', '.join(COLUMNS[:4])}, ...; got "
                                  f"{', '.join(header[:4])}, ...)")

@@ -42,7 +42,9 @@ class RunSpec:
     inputs : dict
         The varied values: ``fault_set`` (thruster names), ``fault_time_s``, ``kind``,
         ``kind_options``, ``fault_kind`` (label), ``allocator``, ``health``,
-        ``detection_delay_s``, ``ocean_current`` [m/s], ``parameter_uncertainty``.
+        ``detection_delay_s``, ``ocean_current`` [m/s], ``parameter_uncertainty``; and,
+        where the campaign uses them, ``strategy`` and ``setting`` (the label; the setting's
+        overrides are already in ``scenario``).
     scenario : Scenario
         The base scenario with the campaign's overrides applied, without faults (each run
         sets its own).
@@ -50,7 +52,8 @@ class RunSpec:
         Detector settings (``DetectorSettings`` fields) and ``noise_current`` [A],
         ``noise_speed`` [rps].
     success : dict
-        ``final_error`` and ``max_error`` [m].
+        ``final_error`` and ``max_error`` [m]; ``max_cross_track`` [m] and
+        ``max_heading_deviation`` [rad], or None.
     stagger : float
         Time between successive faults of the set [s].
     source : str
@@ -125,8 +128,19 @@ def run_scenario(spec: RunSpec) -> Scenario:
                 detection_delay=inp["detection_delay_s"] or 0.0))
     except ParameterError as exc:
         raise ParameterError(f"{where}: {exc}") from exc
-    return replace(base, faults=FaultSchedule(tuple(faults)), allocator=inp["allocator"],
-                   ocean_current=np.array(inp["ocean_current"], dtype=float))
+    changes: dict[str, Any] = {"allocator": inp["allocator"]}
+    if inp.get("strategy"):
+        from ..strategy import get_strategy
+
+        strat = get_strategy(inp["strategy"])
+        changes = {
+            "allocator": strat.allocator["name"],
+            "allocator_options": {k: v for k, v in strat.allocator.items() if k != "name"},
+            "guidance": strat.guidance["name"],
+            "guidance_options": {k: v for k, v in strat.guidance.items() if k != "name"},
+        }
+    return replace(base, faults=FaultSchedule(tuple(faults)),
+                   ocean_current=np.array(inp["ocean_current"], dtype=float), **changes)
 
 
 def _empty_row(spec: RunSpec) -> RunRow:
@@ -140,6 +154,7 @@ def _empty_row(spec: RunSpec) -> RunRow:
         detection_delay_s=inp["detection_delay_s"], current_north_m_s=cur[0],
         current_east_m_s=cur[1], current_down_m_s=cur[2],
         parameter_uncertainty=inp["parameter_uncertainty"], error="",
+        strategy=inp.get("strategy") or "", setting=inp.get("setting", ""),
     )
 
 
@@ -211,12 +226,17 @@ def _simulate_run(spec: RunSpec, row: RunRow) -> None:
     row.max_abs_heading_error_rad = met["max_abs_heading_error_rad"]
     row.saturated_time_s = met["saturated_time_s"]
     row.energy_J = met["energy_J"]
+    row.max_cross_track_m = met.get("max_cross_track_m")
+    row.max_abs_error_x_m, row.max_abs_error_y_m, row.max_abs_error_z_m = (
+        met["max_abs_error_m"][a] for a in "xyz")
     t_fault = inp["fault_time_s"] if inp["fault_set"] else None
     if t_fault is not None and t_fault < result.t[-1]:
-        row.max_position_error_after_fault_m = result.window(
-            t_fault, float(result.t[-1])).metrics()["max_position_error_norm_m"]
+        after = result.window(t_fault, float(result.t[-1])).metrics()
+        row.max_position_error_after_fault_m = after["max_position_error_norm_m"]
+        row.max_heading_deviation_after_fault_rad = after["max_abs_heading_error_rad"]
     else:
         row.max_position_error_after_fault_m = row.max_position_error_m
+        row.max_heading_deviation_after_fault_rad = row.max_abs_heading_error_rad
     if estimator is not None:
         names = scenario.vehicle.thruster_names
         faulty = {scenario.vehicle.thruster_index(n): inp["fault_time_s"] + j * spec.stagger
@@ -232,7 +252,13 @@ def _simulate_run(spec: RunSpec, row: RunRow) -> None:
         row.false_alarms = len(dets) - len(true)
     else:
         row.detections = ""
-    row.success = bool(row.final_position_error_m <= spec.success["final_error"]
-                       and row.max_position_error_after_fault_m <= spec.success["max_error"])
+    ok = (row.final_position_error_m <= spec.success["final_error"]
+          and row.max_position_error_after_fault_m <= spec.success["max_error"])
+    if spec.success.get("max_cross_track") is not None:
+        ok = ok and row.max_cross_track_m <= spec.success["max_cross_track"]
+    if spec.success.get("max_heading_deviation") is not None:
+        ok = ok and (row.max_heading_deviation_after_fault_rad
+                     <= spec.success["max_heading_deviation"])
+    row.success = bool(ok)
     if not result.completed:
         row.status, row.success, row.error = "stopped", False, result.stop_reason

@@ -11,10 +11,16 @@ campaign resumes (``resume=True``) without redoing the runs already in ``runs.js
 the end the table is written as ``campaign.csv`` (and ``campaign.parquet`` when pyarrow is
 installed; it is not a dependency) with a summary per fault set and allocator
 (``summary.csv``/``.md``).
+
+Nothing is lost: the output folder is locked while a campaign runs in it (a second one is
+refused), every file but the append-only log is written atomically, the log's rewrite on
+resume too; an interruption stops the local workers, and a lost Dask scheduler or worker
+stops the campaign with the finished rows kept rather than recording the rest as failed.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import time
@@ -23,6 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .._files import FolderLock, write_text
 from ..exceptions import InputError, OutputExistsError, ParameterError, SimulationError
 from .rows import JSONL, TABLE, read_rows, write_table
 from .run import RunSpec, execute_run, failed_row, first_line
@@ -106,11 +113,18 @@ def _connect(scheduler: str, timeout: float):
     except (ValueError, TypeError) as exc:
         raise ParameterError(f"scheduler {scheduler!r}: not a scheduler address "
                              f"({first_line(exc)}); expected e.g. tcp://host:8786") from exc
+    deadline = time.monotonic() + timeout
     try:
         if scheme in ("tcp", "tls"):
             # Fail fast and quietly on a closed port before a Client exists.
             socket.create_connection((host, port), timeout=timeout).close()
-        return Client(scheduler, timeout=timeout, set_as_default=False)
+        if scheme == "tcp":
+            # Something listens: check that it speaks Dask before a Client waits on it
+            # (a Client given a silent port waits past its timeout; one given a web server
+            # reads garbage as a frame length and fails with a MemoryError).
+            _probe_scheduler(scheduler, max(deadline - time.monotonic(), 0.1))
+        return Client(scheduler, timeout=max(deadline - time.monotonic(), 0.1),
+                      set_as_default=False)
     except (OSError, TimeoutError) as exc:
         raise ParameterError(f"scheduler {scheduler!r}: no Dask scheduler answered within "
                              f"{timeout:g} s ({type(exc).__name__}: {first_line(exc)}); "
@@ -119,6 +133,91 @@ def _connect(scheduler: str, timeout: float):
 
 #: Longest wait for a Dask scheduler accepted [s] (a day; the default is 10 s).
 MAX_CONNECT_TIMEOUT = 86_400.0
+
+
+def _close_client(client: Any, timeout: float) -> None:
+    """Close a client within ``timeout`` (a client whose scheduler is gone would retry)."""
+    try:
+        client.close(timeout=timeout)
+    except Exception:  # noqa: BLE001 -- closing a dead connection: nothing left to save
+        pass
+
+
+@contextlib.contextmanager
+def _quiet_distributed(quiet: bool):
+    """Silence distributed's logger (below CRITICAL) for the block, if ``quiet``.
+
+    Used while a client that :func:`run_campaign` made itself runs: when its scheduler is
+    lost, distributed logs every reconnection attempt with a traceback, while the campaign
+    reports the loss as one :class:`SimulationError`.
+    """
+    import logging
+
+    if not quiet:
+        yield
+        return
+    # distributed sets levels on its own child loggers (distributed.client, ...): set each.
+    names = ["distributed"] + [n for n in logging.root.manager.loggerDict
+                               if n.startswith("distributed.")]
+    levels = {n: logging.getLogger(n).level for n in names}
+    for n in names:
+        logging.getLogger(n).setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for n, level in levels.items():
+            logging.getLogger(n).setLevel(level)
+
+
+def _probe_scheduler(address: str, timeout: float) -> None:
+    """Ask ``address`` who it is; raise unless a Dask scheduler answers within ``timeout``.
+
+    Runs in a separate thread with its own event loop and an overall deadline on the
+    connection, the handshake and the reply, so it works from inside a running event loop
+    (Jupyter) too, and cannot hang.
+
+    Raises
+    ------
+    TimeoutError
+        If nothing answered in time.
+    ParameterError
+        If what answered is not a Dask scheduler.
+    """
+    import asyncio
+    import threading
+
+    from distributed.comm import connect
+
+    outcome: dict[str, Any] = {}
+
+    async def ask() -> Any:
+        comm = await connect(address, timeout=timeout)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    def target() -> None:
+        try:
+            outcome["reply"] = asyncio.run(asyncio.wait_for(ask(), timeout))
+        except BaseException as exc:  # noqa: BLE001 -- reported in the caller's thread
+            outcome["error"] = exc
+
+    thread = threading.Thread(target=target, name="auvctl-dask-probe", daemon=True)
+    thread.start()
+    thread.join(timeout + 1.0)  # the loop's own deadline ends it first; this is a backstop
+    error = outcome.get("error")
+    if thread.is_alive() or isinstance(error, TimeoutError | asyncio.TimeoutError):
+        raise TimeoutError(f"connected, but no Dask handshake within {timeout:.3g} s (is "
+                           "this port a Dask scheduler's?)")
+    reply = outcome.get("reply")
+    if error is not None or not (isinstance(reply, dict) and reply.get("type") == "Scheduler"):
+        what = (f"{type(error).__name__}: {first_line(error)}" if error is not None
+                else f"it replied {str(reply)[:60]!r}")
+        raise ParameterError(f"scheduler {address!r}: something listens there but it is not "
+                             f"a Dask scheduler ({what}); check the address (the scheduler's "
+                             "port, not its dashboard's)")
 
 
 def run_campaign(
@@ -158,7 +257,8 @@ def run_campaign(
     progress : bool, default False
         Show a tqdm progress bar on standard error.
     connect_timeout : float, default 10
-        How long to wait for the scheduler [s].
+        Deadline for reaching the scheduler: connection, handshake and reply [s]; also
+        how long a cluster may have no worker before the campaign stops.
     on_row : callable, optional
         Called with each new row (a dict, as saved) after it is saved.
 
@@ -169,14 +269,26 @@ def run_campaign(
     Raises
     ------
     OutputExistsError
-        If ``out`` holds results and neither ``resume`` nor ``overwrite`` is given.
+        If ``out`` holds results and neither ``resume`` nor ``overwrite`` is given, or
+        another process runs a campaign in ``out`` (it holds the folder's lock).
     ParameterError
         If ``out`` holds the results of a different campaign (with ``resume``), or the
         scheduler cannot be reached. Raised before anything in ``out`` is changed.
+    SimulationError
+        If a local worker process dies, the connection to the Dask scheduler is lost, or
+        the Dask cluster has had no worker for ``connect_timeout`` seconds: the finished
+        rows are saved and the table is written first, and ``resume=True`` does the rest.
     InputError
         If ``connect_timeout`` or ``workers`` is out of range.
     KeyboardInterrupt
-        Passed on after the finished rows are saved and the table is written.
+        Passed on after the finished rows are saved and the table is written (the local
+        worker processes are stopped first).
+
+    Notes
+    -----
+    While a client made here from an address runs, distributed's own log messages below
+    CRITICAL are silenced: a lost scheduler makes it log every reconnection attempt with a
+    traceback, and the campaign reports the loss as one :class:`SimulationError` instead.
     """
     wall0 = time.perf_counter()
     if (isinstance(connect_timeout, bool) or not isinstance(connect_timeout, int | float)
@@ -189,6 +301,23 @@ def run_campaign(
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise OutputExistsError(f"{out} exists and is not a folder")
+    with contextlib.ExitStack() as held:
+        # The folder's lock is held from before its results are read until the table is
+        # written: a second campaign on the same folder is refused, not run into one log.
+        locked = out.is_dir()
+        if locked:
+            held.enter_context(FolderLock(out, "a campaign"))
+        return _run_locked(campaign, out, held, locked, wall0, workers=workers,
+                           scheduler=scheduler, resume=resume, overwrite=overwrite,
+                           retry_failed=retry_failed, progress=progress,
+                           connect_timeout=connect_timeout, on_row=on_row)
+
+
+def _run_locked(campaign: Campaign, out: Path, held: contextlib.ExitStack, locked: bool,
+                wall0: float, *, workers: int | None, scheduler: str | Any | None,
+                resume: bool, overwrite: bool, retry_failed: bool, progress: bool,
+                connect_timeout: float, on_row: Callable[[dict], None] | None
+                ) -> CampaignResult:
     jsonl = out / JSONL
     manifest = out / MANIFEST
     has_results = jsonl.exists() or manifest.exists()
@@ -228,17 +357,24 @@ def run_campaign(
 
     # Only now, with the input valid and the cluster reachable, touch the folder.
     out.mkdir(parents=True, exist_ok=True)
+    if not locked:
+        held.enter_context(FolderLock(out, "a campaign"))
+        if not has_results and (jsonl.exists() or manifest.exists()):
+            raise OutputExistsError(f"{out}: another campaign wrote results there meanwhile; "
+                                    "use another output folder")
     if overwrite or not resume:
         for name in (JSONL, MANIFEST, f"{TABLE}.csv", f"{TABLE}.parquet", "summary.csv",
                      "summary.md"):
             (out / name).unlink(missing_ok=True)
-    if done or retry_failed:
-        # Rewrite the log with the rows kept (drops failed rows being retried, a torn line).
-        jsonl.write_text("".join(json.dumps(r) + "\n" for r in done.values()))
-    manifest.write_text(json.dumps({"name": campaign.name, "file": campaign.file,
-                                    "runs": len(campaign), "mode": campaign.mode,
-                                    "seed": campaign.seed,
-                                    "fingerprint": campaign.fingerprint()}, indent=2) + "\n")
+    elif jsonl.exists():
+        # Rewrite the log with the rows kept: drops failed rows being retried and a torn
+        # last line (which the next append would otherwise extend into a damaged line).
+        # Atomic: a kill during the rewrite leaves the old log whole.
+        write_text(jsonl, "".join(json.dumps(r) + "\n" for r in done.values()))
+    write_text(manifest, json.dumps({"name": campaign.name, "file": campaign.file,
+                                     "runs": len(campaign), "mode": campaign.mode,
+                                     "seed": campaign.seed,
+                                     "fingerprint": campaign.fingerprint()}, indent=2) + "\n")
 
     result = CampaignResult(campaign=campaign, rows=[], resumed=len(done))
     bar = None
@@ -263,9 +399,10 @@ def run_campaign(
         if on_row is not None:
             on_row(row)
 
+    quiet = held.enter_context(_quiet_distributed(own_client))  # noqa: F841 -- a context
     try:
         if todo and client is not None:
-            _run_dask(client, todo, record)
+            _run_dask(client, todo, record, connect_timeout)
         elif (workers or os.cpu_count() or 1) <= 1 or len(todo) <= 1:
             for spec in todo:  # nothing left to run (a finished campaign resumed) or one run
                 record(execute_run(spec).to_dict())
@@ -276,8 +413,11 @@ def run_campaign(
         if bar is not None:
             bar.close()
         if own_client and client is not None:
-            client.close()
-        rows = sorted(done.values(), key=lambda r: r["index"])
+            _close_client(client, min(connect_timeout, 5.0))
+        # The table is what the log holds: an interruption can fall between a line's
+        # append and the bookkeeping after it, and the log is what a resume trusts.
+        saved = {r["run_id"]: r for r in read_rows(jsonl)}
+        rows = sorted(saved.values(), key=lambda r: r["index"])
         result.rows = rows
         result.failed = sum(r["status"] == "error" for r in rows)
         result.complete = len(rows) == len(campaign)
@@ -298,7 +438,7 @@ def _run_processes(todo: list[RunSpec], workers: int, record: Callable[[dict], N
     # (fork from a process with threads -- a progress bar, a Dask client -- is unsafe; spawn
     # would import numpy, scipy and cvxpy in every worker).
     ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["auvctl.campaign", "auvctl.simulation", "auvctl.detection"])
+    ctx.set_forkserver_preload(["auvctl.campaign", "auvctl.campaign.preload"])
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
     futures = {pool.submit(execute_run, spec): spec for spec in todo}
     try:
@@ -313,26 +453,92 @@ def _run_processes(todo: list[RunSpec], workers: int, record: Callable[[dict], N
                     "run again with resume=True to continue") from exc
             record(row)
     except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
+        # Interrupted (Ctrl-C, SIGTERM) or a worker died: stop the workers now rather than
+        # let them finish their runs after this call has returned.
+        _stop_pool(pool)
         raise
     pool.shutdown(wait=True)
 
 
-def _run_dask(client: Any, todo: list[RunSpec], record: Callable[[dict], None]) -> None:
-    from distributed import as_completed
+def _stop_pool(pool: Any, grace: float = 5.0) -> None:
+    """Cancel what has not started and end the pool's worker processes (bounded wait)."""
+    # The pool's processes, read before shutdown forgets them (Python 3.14 has
+    # ProcessPoolExecutor.terminate_workers() for this).
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    deadline = time.monotonic() + grace
+    for p in procs:
+        p.join(max(0.0, deadline - time.monotonic()))
+        if p.is_alive():
+            p.kill()
+            p.join(1.0)
+
+
+#: How often the Dask loop looks at the cluster while no run finishes [s].
+_DASK_POLL_S = 0.5
+
+_LOST = ("the runs finished so far are saved in the log; when the cluster is back, run "
+         "again with resume=True to do the rest")
+
+
+def _run_dask(client: Any, todo: list[RunSpec], record: Callable[[dict], None],
+              timeout: float) -> None:
+    """Run ``todo`` on the client's cluster, recording each row as it finishes.
+
+    A run that raises on a worker (or kills its worker too often: ``KilledWorker``) is a
+    failed row, as with local processes. Losing the cluster is not a property of the runs
+    and records nothing: if the scheduler's connection is lost, or the cluster has had no
+    worker for ``timeout`` seconds, a :class:`SimulationError` says so and the runs not
+    finished stay to do (``resume=True``).
+    """
+    import asyncio
+    from concurrent.futures import CancelledError
+
+    from distributed import wait
 
     futures = {}
     for spec in todo:
         fut = client.submit(execute_run, spec, key=f"auvctl-run-{spec.run_id}", pure=False)
         futures[fut.key] = (fut, spec)
+    pending = {f for f, _ in futures.values()}
+    no_worker_since: float | None = None
     try:
-        for fut in as_completed([f for f, _ in futures.values()], loop=client.loop):
-            spec = futures[fut.key][1]
+        while pending:
             try:
-                row = fut.result()
-            except Exception as exc:  # noqa: BLE001 -- e.g. KilledWorker: record, go on
-                row = failed_row(spec, exc)
-            record(row.to_dict())
+                with client.as_current():
+                    done, pending = wait(pending, timeout=_DASK_POLL_S,
+                                         return_when="FIRST_COMPLETED")
+            except TimeoutError:
+                done = set()
+            except (CancelledError, asyncio.CancelledError) as exc:
+                # distributed cancels every future when the scheduler's connection is lost.
+                raise SimulationError(f"lost the connection to the Dask scheduler; {_LOST}"
+                                      ) from exc
+            for fut in sorted(done, key=lambda f: futures[f.key][1].index):
+                if fut.status == "cancelled" or client.status != "running":
+                    raise SimulationError(f"lost the connection to the Dask scheduler; {_LOST}")
+                spec = futures[fut.key][1]
+                try:
+                    row = fut.result()
+                except Exception as exc:  # noqa: BLE001 -- e.g. KilledWorker: record, go on
+                    row = failed_row(spec, exc)
+                record(row.to_dict())
+            if done or not pending:
+                no_worker_since = None
+                continue
+            if client.status != "running":
+                raise SimulationError(f"lost the connection to the Dask scheduler; {_LOST}")
+            if client.nthreads():
+                no_worker_since = None
+            elif no_worker_since is None:
+                no_worker_since = time.monotonic()
+            elif time.monotonic() - no_worker_since > timeout:
+                raise SimulationError(f"the Dask cluster has had no worker for {timeout:g} s "
+                                      f"({len(pending)} runs waiting); {_LOST}")
     except BaseException:
-        client.cancel([f for f, _ in futures.values()])
+        if client.status == "running":
+            client.cancel([f for f, _ in futures.values()])
         raise

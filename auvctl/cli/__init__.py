@@ -7,6 +7,8 @@ imported inside the handlers so that ``auvctl --help`` stays fast. Every
 error and exit status 2 (as does running out of memory); any other exception is a bug in
 auvctl and becomes one line and exit status 3. Nothing prints a traceback unless
 ``AUVCTL_DEBUG=1`` is set.
+SIGTERM and SIGHUP are handled like Ctrl-C: the command saves what it has, says so in one
+line, and exits with 128 + the signal's number (130 for Ctrl-C, 143 for SIGTERM).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import sys
 from collections.abc import Sequence
 
 from ..exceptions import AuvctlError
+from ._common import exit_status, interrupt_name, signals_as_interrupts
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
@@ -64,7 +67,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        with signals_as_interrupts():
+            return int(args.func(args) or 0)
     except BrokenPipeError:
         # The reader of our output went away (``auvctl ... | head``): not an error of ours.
         # Point stdout at devnull so the interpreter's final flush does not complain.
@@ -76,9 +80,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         message = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         print(f"auvctl {args.command}: error: {message}", file=sys.stderr)
         return EXIT_ERROR
-    except KeyboardInterrupt:
-        print(f"auvctl {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        print(f"auvctl {args.command}: {interrupt_name(exc)}", file=sys.stderr)
+        return exit_status(exc)
     except MemoryError:
         if os.environ.get("AUVCTL_DEBUG"):
             raise
