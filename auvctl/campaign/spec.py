@@ -282,6 +282,8 @@ def parse_campaign(data: dict[str, Any], source_name: str = "<campaign>",
                 raise ft.error(f"sizes[{i}]", f"an integer in 0..{len(idx)}", size)
             for combo in itertools.combinations(sorted(set(idx)), size):
                 sets.append(tuple(vehicle.thruster_names[j] for j in combo))
+    if ft.has("sets") and not isinstance(ft.raw("sets"), list):
+        raise ft.error("sets", "a list of fault sets, e.g. [['T4', 'T1']]", ft.raw("sets"))
     for i, entry in enumerate(ft.raw("sets", [])) if ft.has("sets") else []:
         if not isinstance(entry, list):
             raise ft.error(f"sets[{i}]", "a list of thruster names, e.g. ['T4', 'T1']", entry)
@@ -340,7 +342,7 @@ def parse_campaign(data: dict[str, Any], source_name: str = "<campaign>",
         raise ParameterError(f"{ax.where('strategies')}: give allocators or strategies, not "
                              "both (a strategy names its allocator)")
     for i, sname in enumerate(strategies):
-        if sname is not None and sname not in STRATEGIES:
+        if sname is not None and (not isinstance(sname, str) or sname not in STRATEGIES):
             raise ax.error(f"strategies[{i}]", "one of " + ", ".join(map(repr, STRATEGIES)),
                            sname)
     if ax.has("strategies") and sets == [()]:
