@@ -469,7 +469,7 @@ class AllocationSetup:
                 u = self.left_null @ out
                 # Shown with the sign of the residual B T - tau (what is missing: -u), the
                 # convention of AllocationResult.residual; u is relative to ``scale``.
-                dofs = [f"{DOF_NAMES[j]} ({-u[j] * scale:+.4g})" for j in range(6)
+                dofs = [f"{DOF_NAMES[j]} ({-float(u[j]) * scale:+.4g})" for j in range(6)
                         if abs(u[j]) > RANGE_TOL]
                 why = []
                 if self.lost_dofs:
