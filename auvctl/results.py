@@ -179,6 +179,8 @@ RUN_FIELDS: dict[str, str] = {
     "waypoints": "guidance waypoints in NED (P, 3) [m]",
     "health_estimator": "class of the allocator's health estimator",
     "wall_time_s": "wall-clock time of the run [s]",
+    "completed": "whether the run reached its end (false: it stopped early)",
+    "stop_reason": "why and when a run stopped early ('' if it completed)",
 }
 
 
@@ -226,6 +228,11 @@ class SimulationResult:
         Class name of the health estimator the allocator used.
     wall_time_s : float or None
         Wall-clock time of the run [s].
+    completed : bool
+        False if the run stopped before its end (every thruster lost); the signals then
+        end at the last control instant before.
+    stop_reason : str
+        Why and when it stopped (``""`` if it completed).
     metadata : dict
         Free JSON-able extras, not read by auvctl: the scenario (name, file, overrides,
         allocator options) and the run's inputs as given (gains, path, integrator, control
@@ -260,6 +267,8 @@ class SimulationResult:
     waypoints: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
     health_estimator: str = ""
     wall_time_s: float | None = None
+    completed: bool = True
+    stop_reason: str = ""
     metadata: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -381,7 +390,8 @@ class SimulationResult:
                 "thrust_max": self.thrust_max.tolist(), "V_max": self.V_max.tolist(),
                 "allocator": self.allocator, "faults": [f.to_dict() for f in self.faults],
                 "waypoints": self.waypoints.tolist(), "health_estimator": self.health_estimator,
-                "wall_time_s": self.wall_time_s}
+                "wall_time_s": self.wall_time_s, "completed": self.completed,
+                "stop_reason": self.stop_reason}
 
     def signal_info(self) -> dict[str, dict[str, Any]]:
         """Unit, column names and description of every signal (as written to JSON)."""
@@ -471,6 +481,8 @@ class SimulationResult:
                 "health_estimator": str(run.get("health_estimator", "")),
                 "wall_time_s": (None if run.get("wall_time_s") is None
                                 else float(run["wall_time_s"])),
+                "completed": bool(run.get("completed", True)),
+                "stop_reason": str(run.get("stop_reason", "")),
             }
         except (KeyError, TypeError, ValueError) as exc:
             raise ParameterError(f"{js}: malformed run record ({type(exc).__name__}: {exc}); "

@@ -26,6 +26,7 @@ from scipy.integrate import solve_ivp
 
 from . import simulation_kernel as kernel
 from ._files import atomic_write
+from ._validate import as_count
 from .exceptions import InputError
 from .faults import ThrusterCondition, condition_for
 from .thruster import (
@@ -139,6 +140,11 @@ class ThrusterTestResult:
                        header=",".join(cols), comments="", fmt="%.9g")
 
 
+#: Most pieces (quarter or half periods, each one ODE solve) a test waveform may have; the
+#: paper's tests have 8 (two periods of the triangle).
+MAX_SEGMENTS = 10_000
+
+
 def run_thruster_test(
     p: ThrusterParams,
     kind: Waveform = "triangle",
@@ -181,7 +187,8 @@ def run_thruster_test(
     ------
     InputError
         For a non-positive period, duration or sampling rate, a non-finite amplitude or an
-        unknown waveform.
+        unknown waveform, more than a million output samples (``MAX_SAMPLES`` of
+        ``auvctl._validate``) or more than :data:`MAX_SEGMENTS` waveform pieces.
     """
     if kind not in WAVEFORMS:
         raise InputError(f"waveform: expected one of {', '.join(WAVEFORMS)}, got {kind!r}")
@@ -196,6 +203,20 @@ def run_thruster_test(
         duration = 2.0 * period if kind != "step" else 1.0
     if not np.isfinite(duration) or duration <= 0:
         raise InputError(f"duration [s]: expected a positive number, got {duration!r}")
+    # Sizes, checked before anything is allocated: the output samples, and the waveform's
+    # pieces (one ODE solve each).
+    as_count(int(round(duration * samples_per_second)) + 1,
+             "output samples (duration x samples_per_second + 1)")
+    if kind != "step" and period < 2.0 / samples_per_second:
+        raise InputError(
+            f"period [s]: expected at least two output samples per period "
+            f"({2.0 / samples_per_second:g} s at {samples_per_second:g} samples/s), got "
+            f"{period:g} s")
+    if kind != "step" and duration / period * 4.0 > MAX_SEGMENTS:
+        raise InputError(
+            f"period [s]: {period:g} s over {duration:g} s makes {4.0 * duration / period:.3g} "
+            f"waveform pieces, more than {MAX_SEGMENTS}; expected a period of at least "
+            f"{4.0 * duration / MAX_SEGMENTS:.3g} s for this duration")
     V_max = float(np.squeeze(p.V_max))
 
     def applied(t: NDArray[np.float64]) -> NDArray[np.float64]:

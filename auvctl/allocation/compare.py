@@ -74,8 +74,11 @@ def random_demands(n: int, amplitude: ArrayLike, seed: int = 0) -> NDArray[np.fl
     seed : int, default 0
         Seed of :func:`numpy.random.default_rng`.
     """
-    rng = np.random.default_rng(seed)
-    return rng.uniform(-1.0, 1.0, (n, 6)) * np.asarray(amplitude, dtype=float)
+    from .._validate import as_count, make_rng
+
+    rng = make_rng(seed)
+    return (rng.uniform(-1.0, 1.0, (as_count(n, "n (number of demands)"), 6))
+            * np.asarray(amplitude, dtype=float))
 
 
 def attainable_demands(vehicle: Vehicle, n: int, seed: int = 0, scale: float = 1.0,
@@ -94,11 +97,14 @@ def attainable_demands(vehicle: Vehicle, n: int, seed: int = 0, scale: float = 1
     health : ThrusterHealth, optional
         Health state; healthy if omitted.
     """
+    from .._validate import as_count, make_rng
     from .pinv import PseudoInverseAllocator
 
+    n = as_count(n, "n (number of demands)")
+    rng = make_rng(seed)
     s = PseudoInverseAllocator(vehicle).setup(health)
     A = attainable_set(configuration_matrix(vehicle.thrusters), s.lb, s.ub)
-    return scale * A.sample(n, np.random.default_rng(seed))
+    return scale * A.sample(n, rng)
 
 
 def demand_grid(amplitude: ArrayLike, n_per_axis: int = 5) -> NDArray[np.float64]:

@@ -185,13 +185,14 @@ def execute_run(spec: RunSpec) -> RunRow:
     Returns
     -------
     RunRow
-        Its record: ``status`` is ``"ok"`` or ``"error"``.
+        Its record: ``status`` is ``"ok"``, ``"stopped"`` (every thruster lost, or declared
+        lost, before the end: the metrics cover the run up to then) or ``"error"``.
     """
     row = _empty_row(spec)
     t0 = time.perf_counter()
     try:
         _simulate_run(spec, row)
-        row.status = "ok"
+        row.status = row.status or "ok"
     except Exception as exc:  # noqa: BLE001 -- a failed run is data, not a crash
         row.status = "error"
         row.success = False
@@ -259,3 +260,5 @@ def _simulate_run(spec: RunSpec, row: RunRow) -> None:
         ok = ok and (row.max_heading_deviation_after_fault_rad
                      <= spec.success["max_heading_deviation"])
     row.success = bool(ok)
+    if not result.completed:
+        row.status, row.success, row.error = "stopped", False, result.stop_reason

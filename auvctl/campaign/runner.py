@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from .._files import FolderLock, write_text
-from ..exceptions import OutputExistsError, ParameterError, SimulationError
+from ..exceptions import InputError, OutputExistsError, ParameterError, SimulationError
 from .rows import JSONL, TABLE, read_rows, write_table
 from .run import RunSpec, execute_run, failed_row, first_line
 from .spec import Campaign
@@ -129,6 +129,10 @@ def _connect(scheduler: str, timeout: float):
         raise ParameterError(f"scheduler {scheduler!r}: no Dask scheduler answered within "
                              f"{timeout:g} s ({type(exc).__name__}: {first_line(exc)}); "
                              f"{hint}") from exc
+
+
+#: Longest wait for a Dask scheduler accepted [s] (a day; the default is 10 s).
+MAX_CONNECT_TIMEOUT = 86_400.0
 
 
 def _close_client(client: Any, timeout: float) -> None:
@@ -274,6 +278,8 @@ def run_campaign(
         If a local worker process dies, the connection to the Dask scheduler is lost, or
         the Dask cluster has had no worker for ``connect_timeout`` seconds: the finished
         rows are saved and the table is written first, and ``resume=True`` does the rest.
+    InputError
+        If ``connect_timeout`` or ``workers`` is out of range.
     KeyboardInterrupt
         Passed on after the finished rows are saved and the table is written (the local
         worker processes are stopped first).
@@ -285,6 +291,13 @@ def run_campaign(
     traceback, and the campaign reports the loss as one :class:`SimulationError` instead.
     """
     wall0 = time.perf_counter()
+    if (isinstance(connect_timeout, bool) or not isinstance(connect_timeout, int | float)
+            or not 0 < connect_timeout <= MAX_CONNECT_TIMEOUT):
+        raise InputError(f"connect_timeout: expected a number of seconds in (0, "
+                         f"{MAX_CONNECT_TIMEOUT:g}], got {connect_timeout!r}")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise InputError(f"workers: expected a whole number >= 1, got {workers!r}")
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise OutputExistsError(f"{out} exists and is not a folder")

@@ -51,8 +51,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _fmt(values) -> str:
-    # + 0.0 turns a -0.0 into 0.0; values that round to zero print without a sign.
-    return " ".join(f"{(0.0 if abs(v) < 5e-4 else v) + 0.0:9.3f}" for v in values)
+    # + 0.0 turns a -0.0 into 0.0; values that round to zero print without a sign; a huge
+    # value (a demand of 1e164 N) prints in exponent form.
+    return " ".join(f"{(0.0 if abs(v) < 5e-4 else v) + 0.0:9.3f}" if abs(v) < 1e6
+                    else f"{v:9.3g}" for v in values)
 
 
 def _timed(alloc, tau, health, repeat: int):
