@@ -68,7 +68,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import simulation_kernel as kernel
 from .allocation import AllocationSetup, Allocator
 from .controller import Controller, ControllerGains, PaperController
-from .exceptions import InputError, ParameterError, SimulationError
+from .exceptions import AllocationError, InputError, ParameterError, SimulationError
 from .faults import (
     FaultSchedule,
     HealthEstimator,
@@ -373,7 +373,12 @@ class _Run:
         return rec
 
 
-def _loop_reference(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArray]:
+def _stop_reason(t: float, exc: AllocationError) -> str:
+    return f"stopped at t = {t:g} s: {exc}"
+
+
+def _loop_reference(run: _Run, y: list[float], n: NDArray
+                    ) -> tuple[dict, NDArray, tuple[int, str] | None]:
     """The closed loop in Python with ``solve_ivp`` on every piece (the reference)."""
     t_grid, options, m = run.t_grid, run.options, run.vehicle.n_thrusters
     K = len(t_grid) - 1
@@ -399,7 +404,12 @@ def _loop_reference(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArra
         if not run.time_only:
             run.eta_ref[k] = _six(run.guidance.reference(t, eta, nu, health), "guidance", t)
         tau_d = _six(run.controller.force(t, eta, nu, run.eta_ref[k]), "controller", t)
-        alloc = run.allocator.allocate(tau_d, health)
+        try:
+            alloc = run.allocator.allocate(tau_d, health)
+        except AllocationError as exc:  # every thruster lost: keep the run up to here
+            if k == 0:
+                raise
+            return rec, np.array(statuses), (k, _stop_reason(t, exc))
         V = np.clip(alloc.voltage, -run.V_max, run.V_max)
         T_now = plant.thrust(n)
         rec["eta"][k] = eta
@@ -448,7 +458,7 @@ def _loop_reference(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArra
             last_reported = t_next
     if run.progress is not None and t_grid[-1] > last_reported:
         run.progress(float(t_grid[-1]) - last_reported)
-    return rec, np.array(statuses)
+    return rec, np.array(statuses), None
 
 
 def _plant_row(plant: _Plant) -> NDArray:
@@ -466,7 +476,8 @@ def _allocation_data(setup: AllocationSetup, V_max: NDArray) -> NDArray:
                                   V_limit=V_limit, V_max=V_max)
 
 
-def _loop_compiled(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArray]:
+def _loop_compiled(run: _Run, y: list[float], n: NDArray
+                   ) -> tuple[dict, NDArray, tuple[int, str] | None]:
     """The closed loop in compiled code (:mod:`auvctl.simulation_kernel`).
 
     The plant and the log always run compiled; so does the paper's controller
@@ -528,6 +539,7 @@ def _loop_compiled(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArray
             reported[0] = t
 
     solve_time = np.full(K + 1, np.nan)
+    stopped: tuple[int, str] | None = None  # (first instant not run, why)
     preset: dict[int, str] = {}
     spans: list[tuple[int, int, AllocationSetup]] = []  # rows [a, b) allocated with a setup
     linear_form = getattr(run.allocator, "linear_form", None)  # duck-typed allocators lack it
@@ -541,7 +553,13 @@ def _loop_compiled(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArray
         edges = sorted(cuts)
         for k0, k1 in zip(edges[:-1], edges[1:], strict=True):
             health = run.estimator.update(float(t_grid[k0]), None)
-            setup = run.allocator.setup(health)
+            try:
+                setup = run.allocator.setup(health)
+            except AllocationError as exc:  # every thruster lost: keep the run up to here
+                if k0 == 0:
+                    raise
+                stopped = (k0, _stop_reason(float(t_grid[k0]), exc))
+                break
             G, _ = linear_form(health)
             advance(k0, k1, fl, zeros, zeros, np.ascontiguousarray(G, dtype=float),
                     _allocation_data(setup, V_max))
@@ -568,7 +586,13 @@ def _loop_compiled(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArray
                     eta_ref[k] = _six(run.guidance.reference(t, eta, nu, health), "guidance", t)
                 log[k, c_tau] = _six(run.controller.force(t, eta, nu, eta_ref[k]),
                                      "controller", t)
-            alloc = run.allocator.allocate(log[k, c_tau], health)
+            try:
+                alloc = run.allocator.allocate(log[k, c_tau], health)
+            except AllocationError as exc:  # every thruster lost: keep the run up to here
+                if k == 0:
+                    raise
+                stopped = (k, _stop_reason(t, exc))
+                break
             setup = alloc.setup
             data = data_of.get(id(setup))
             if data is None:
@@ -582,13 +606,16 @@ def _loop_compiled(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArray
             if (k + 1) % report_every == 0:
                 report(k + 1)
         start = 0
-        for k in range(1, K + 2):
-            if k == K + 1 or setups[k] is not setups[start]:
+        for k in range(1, len(setups) + 1):
+            if k == len(setups) or setups[k] is not setups[start]:
                 spans.append((start, k, setups[start]))
                 start = k
     if run.progress is not None and reported[0] < t_grid[-1]:
         report(K)
 
+    if stopped is not None:  # only the instants before the stop were logged
+        K = stopped[0] - 1
+        log, solve_time = log[:K + 1], solve_time[:K + 1]
     rec = {name: np.ascontiguousarray(log[:, cols[name]]) for name in (
         "eta", "nu", "n", "voltage", "armature_current", "thrust", "thrust_command",
         "tau_demand", "tau_delivered", "thrust_scale")}
@@ -606,8 +633,9 @@ def _loop_compiled(run: _Run, y: list[float], n: NDArray) -> tuple[dict, NDArray
         statuses[rows] = setup.statuses(rec["tau_demand"][rows],
                                         rec["allocation_residual"][rows])
     for k, st in preset.items():
-        statuses[k] = st
-    return rec, statuses
+        if k <= K:
+            statuses[k] = st
+    return rec, statuses, stopped
 
 
 def simulate(
@@ -777,11 +805,15 @@ def simulate(
                controller=controller, guidance=path, time_only=time_only, options=options,
                t_grid=t_grid, eta_ref=eta_ref_all, h=h, epoch_starts=epoch_starts,
                plants=plants, current=current, V_max=V_max, progress=progress)
-    stopped: tuple[float, str] | None = None  # (not yet set by the loops; see the tests)
     if options.integrator == "zoh-exact":
-        rec, statuses = _loop_compiled(run, y, n)
+        rec, statuses, stopped = _loop_compiled(run, y, n)
     else:
-        rec, statuses = _loop_reference(run, y, n)
+        rec, statuses, stopped = _loop_reference(run, y, n)
+    if stopped is not None:  # every thruster lost: the run ends at the last instant before
+        k_stop = stopped[0]
+        rec = {name: values[:k_stop] for name, values in rec.items()}
+        statuses = statuses[:k_stop]
+        t_grid, eta_ref_all = t_grid[:k_stop], eta_ref_all[:k_stop]
 
     wall = time.perf_counter() - wall0
     meta: dict[str, Any] = {

@@ -294,8 +294,6 @@ ALL_FAIL = "".join(f'[[faults]]\nthruster = "T{i}"\ntime = {t}\n'
                    for i, t in zip(range(1, 7), [1.0, 1.5, 2.0, 2.0, 2.0, 2.55], strict=True))
 
 
-@pytest.mark.xfail(strict=True, reason="the simulation loops were rewritten in main (compiled "
-                   "kernel) after this was built on the old loop; the stop is not re-added yet")
 def test_losing_every_thruster_keeps_the_result(tmp_path):
     path = tmp_path / "s.toml"
     path.write_text(SCENARIO.format(duration=5.0) + ALL_FAIL)
@@ -307,6 +305,20 @@ def test_losing_every_thruster_keeps_the_result(tmp_path):
     assert "stopped at t = 2.6 s" in r.stop_reason
     assert "every thruster" in r.stop_reason
     assert np.all(np.isfinite(r.eta))
+
+
+@pytest.mark.parametrize("overrides", [
+    ["simulation.integrator=solve_ivp"],   # the Python reference loop
+    ["allocator.name=fast-qp"],            # compiled plant, allocator called from Python
+])
+def test_losing_every_thruster_keeps_the_result_in_every_loop(tmp_path, overrides):
+    # The same stop as above in the two other ways the loop runs: the same 26 instants kept.
+    path = tmp_path / "s.toml"
+    path.write_text(SCENARIO.format(duration=5.0) + ALL_FAIL)
+    r = load_scenario(path, overrides).run()
+    assert len(r.t) == 26 and r.t[-1] == pytest.approx(2.5, abs=1e-12)
+    assert r.completed is False and "stopped at t = 2.6 s" in r.stop_reason
+    assert len(r.allocation_status) == 26 and np.all(np.isfinite(r.thrust))
 
 
 def test_losing_every_thruster_at_the_start_is_an_error(tmp_path):
@@ -449,7 +461,6 @@ def test_campaign_timeout_out_of_range_is_an_input_error(tmp_path, timeout):
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.xfail(strict=True, reason="needs the stop in the rewritten simulation loops")
 def test_campaign_run_that_loses_every_thruster_is_recorded_as_stopped(tmp_path):
     from auvctl.campaign import load_campaign, run_campaign
 
