@@ -52,9 +52,23 @@ def test_cli_writes_tables_and_protects_them(tmp_path, capsys):
             "--outside", "5", "--out", str(out)]
     assert main(args) == 0
     assert (out / "methods.csv").exists() and (out / "methods.md").exists()
-    assert "| T4 failed | rpi |" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "T4 failed" in printed and "rpi" in printed and "|" not in printed  # plain text
     assert main(args) == 2
     assert "already exists" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("bad, message", [
+    (["--methods", "pinv,nope"], "unknown method 'nope'"),
+    (["--inside", "0"], "--inside: expected a positive number of samples, got 0"),
+    (["--seed", "-1"], "seed: expected a non-negative integer"),
+    (["--closed-loop", "--vehicle", "bluerov2-heavy"], "runs the paper's Case 2 on paper-auv"),
+])
+def test_cli_checks_its_arguments_before_making_the_folder(tmp_path, capsys, bad, message):
+    out = tmp_path / "m"
+    assert main(["methods", "--out", str(out), *bad]) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
 
 
 def test_allocate_lists_every_method(capsys):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import add_out_argument, prepare_out_dir, print_json
+from ._common import add_out_argument, prepare_out_dir, print_json, terminal_width
 from .allocate import parse_failed
 
 
@@ -46,6 +46,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from .._validate import make_rng
+    from ..allocation import ALLOCATOR_NAMES
     from ..allocation.method_comparison import compare_methods
     from ..allocation_loop import CLOSED_LOOP_METHODS, closed_loop_comparison
     from ..exceptions import InputError
@@ -57,6 +59,18 @@ def run(args: argparse.Namespace) -> int:
     if args.failed is not None:
         h = parse_failed(vehicle, args.failed)
         healths = [(h.describe(vehicle.thruster_names), h)]
+    # Every argument is checked before the output folder is made.
+    unknown = [m for m in methods or () if m not in ALLOCATOR_NAMES]
+    if unknown:
+        raise InputError(f"unknown method {unknown[0]!r}; expected one of "
+                         f"{', '.join(ALLOCATOR_NAMES)}")
+    make_rng(args.seed)
+    for name, n in (("--inside", args.inside), ("--outside", args.outside)):
+        if n < 1:
+            raise InputError(f"{name}: expected a positive number of samples, got {n}")
+    if args.closed_loop and vehicle.name != "paper-auv":
+        raise InputError(f"the closed-loop comparison runs the paper's Case 2 on "
+                         f"paper-auv; got vehicle {vehicle.name!r}")
     stems = ["methods", "methods_closed_loop"] if args.closed_loop else ["methods"]
     out = prepare_out_dir(args.out, [f"{s}.{e}" for s in stems for e in ("csv", "md")],
                           args.overwrite)
@@ -69,9 +83,6 @@ def run(args: argparse.Namespace) -> int:
         static.save(out / "methods")
     loop = None
     if args.closed_loop:
-        if vehicle.name != "paper-auv":
-            raise InputError(f"the closed-loop comparison runs the paper's Case 2 on "
-                             f"paper-auv; got vehicle {vehicle.name!r}")
         loop = closed_loop_comparison(methods or CLOSED_LOOP_METHODS, duration=args.duration)
         loop.save(out / "methods_closed_loop")
     if args.json:
@@ -81,7 +92,6 @@ def run(args: argparse.Namespace) -> int:
         return 0
     for t in (static, loop):
         if t is not None:
-            print(t.to_markdown(digits=3))
-            print()
+            print(t.to_text(terminal_width(), digits=3))
     print(f"wrote {out}/" + ", ".join(f"{s}.csv" for s in stems))
     return 0
