@@ -537,11 +537,9 @@ class SimulationResult:
         ImportError
             If pandas is not installed (``pip install 'auvctl[pandas]'``).
         """
-        try:
-            import pandas as pd
-        except ImportError as exc:  # pragma: no cover - depends on the environment
-            raise ImportError("SimulationResult.to_pandas needs pandas; install it with "
-                              "pip install 'auvctl[pandas]'") from exc
+        from .tables import import_pandas
+
+        pd = import_pandas("SimulationResult.to_pandas")
         cols = self.columns()
         t = cols.pop("t_s")
         df = pd.DataFrame(cols, index=pd.Index(t, name="t_s"))

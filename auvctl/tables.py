@@ -27,7 +27,28 @@ from ._files import atomic_write, write_text
 from ._json import to_jsonable
 from .exceptions import InputError
 
-__all__ = ["Table", "format_value", "json_key", "pole_pair"]
+__all__ = ["Table", "format_value", "import_pandas", "json_key", "pole_pair"]
+
+
+def import_pandas(who: str) -> Any:
+    """The pandas module, imported when a ``to_pandas`` is called (pandas is optional).
+
+    Parameters
+    ----------
+    who : str
+        The caller, named in the error (``"Table.to_pandas"``).
+
+    Raises
+    ------
+    ImportError
+        If pandas is not installed, saying how to install it.
+    """
+    try:
+        import pandas
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError(f"{who} needs pandas; install it with "
+                          "pip install 'auvctl[pandas]'") from exc
+    return pandas
 
 
 def pole_pair(p: complex) -> list[float]:
@@ -304,11 +325,7 @@ class Table:
         ImportError
             If pandas is not installed (``pip install 'auvctl[pandas]'``).
         """
-        try:
-            import pandas as pd
-        except ImportError as exc:  # pragma: no cover - depends on the environment
-            raise ImportError("Table.to_pandas needs pandas; install it with "
-                              "pip install 'auvctl[pandas]'") from exc
+        pd = import_pandas("Table.to_pandas")
         df = pd.DataFrame([list(r) for r in self.rows], columns=self.columns)
         df.attrs.update(caption=self.caption, name=self.name, notes=list(self.notes))
         return df.set_index(index) if index is not None else df

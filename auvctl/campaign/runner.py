@@ -86,9 +86,10 @@ class CampaignResult:
         -------
         pandas.DataFrame
         """
-        import pandas as pd
-
+        from ..tables import import_pandas
         from .rows import COLUMNS
+
+        pd = import_pandas("CampaignResult.to_pandas")
 
         return pd.DataFrame([{c: r.get(c) for c in COLUMNS} for r in self.rows],
                             columns=list(COLUMNS))
