@@ -8,7 +8,7 @@ set ``{B T : lb <= T <= ub}`` and a thrust ``T*`` that produces it, by the linea
     \\max_{T, a} \\; a \\quad \\text{s.t.} \\quad U^T B_J T_J = a\\, U^T \\tau_r, \\quad
     lb \\le T \\le ub, \\quad a \\ge 0,
 
-(HiGHS through :func:`scipy.optimize.linprog`), with ``U`` an orthonormal basis of the range
+(HiGHS, :func:`auvctl.allocation.lp.solve_lp`), with ``U`` an orthonormal basis of the range
 of the working columns ``B_J`` and ``tau_r = U U^T tau`` the part of the demand they can
 produce (a lost or coupled DOF is dropped first, and the status says so). Then
 
@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 from ..params import Vehicle
 from .attainable import range_basis
 from .base import AllocationSetup, Allocator
+from .lp import solve_lp
 
 __all__ = ["DirectAllocator", "max_scaling"]
 
@@ -66,18 +67,15 @@ def max_scaling(
     status : str
         HiGHS's message for a failure, ``"optimal"`` otherwise.
     """
-    from scipy.optimize import linprog
-
     k, n = BU.shape
     c = np.zeros(n + 1)
     c[-1] = -1.0
-    A_eq = np.hstack([BU, -d[:, None]])
-    bounds = [(float(lo), float(hi)) for lo, hi in zip(lb, ub, strict=True)]
-    bounds.append((0.0, a_max))
-    res = linprog(c, A_eq=A_eq, b_eq=np.zeros(k), bounds=bounds, method="highs")
-    if res.status != 0:
-        return 0.0, None, str(res.message)
-    return float(res.x[-1]), np.asarray(res.x[:n]), "optimal"
+    zero = np.zeros(k)
+    sol = solve_lp(c, np.hstack([BU, -d[:, None]]), zero, zero,
+                   np.append(lb, 0.0), np.append(ub, np.inf if a_max is None else a_max))
+    if not sol.ok:
+        return 0.0, None, sol.status
+    return float(sol.x[-1]), sol.x[:n], "optimal"
 
 
 class DirectAllocator(Allocator):
@@ -89,7 +87,7 @@ class DirectAllocator(Allocator):
 
     Notes
     -----
-    About a millisecond per call (one LP); ``solver_status`` gives the scaling ``a``.
+    About 0.3-0.5 ms per call (one LP in HiGHS); ``solver_status`` gives the scaling ``a``.
 
     Examples
     --------

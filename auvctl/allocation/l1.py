@@ -1,6 +1,6 @@
 """ℓ1 allocations by linear programming: minimum ℓ1 error, and minimum total thrust.
 
-Two methods, each two LPs solved by HiGHS (:func:`scipy.optimize.linprog`), on the working
+Two methods, each two LPs solved by HiGHS (:func:`auvctl.allocation.lp.solve_lp`), on the working
 thrusters ``J`` with ``T = T+ - T-``, ``0 <= T+-`` within the bounds:
 
 ``"lp-error"`` (sequential ℓ1, Bodson's error minimisation)
@@ -42,6 +42,7 @@ from ..params import Vehicle
 from .attainable import range_basis
 from .base import AllocationSetup, Allocator
 from .direct import max_scaling
+from .lp import solve_lp
 
 __all__ = ["L1Allocator", "l1_error_lp", "l1_thrust_lp"]
 
@@ -77,24 +78,24 @@ def l1_error_lp(
     status : str
         ``"optimal"`` or HiGHS's message.
     """
-    from scipy.optimize import linprog
-
     n = B.shape[1]
     DB = dof_weights[:, None] * B
     # variables [T+ (n), T- (n), e+ (6), e- (6)]; D (B T - tau) = e+ - e-
     A_eq = np.hstack([DB, -DB, -np.eye(6), np.eye(6)])
     b_eq = dof_weights * tau
-    bounds = [(0.0, float(u)) for u in ub] * 2 + [(0.0, None)] * 12
+    lo = np.zeros(2 * n + 12)
+    hi = np.concatenate([ub, ub, np.full(12, np.inf)])
     c1 = np.concatenate([np.zeros(2 * n), np.ones(12)])
-    r1 = linprog(c1, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs")
-    if r1.status != 0:
-        return None, float("nan"), f"stage 1: {r1.message}"
-    e_star = float(r1.fun)
+    r1 = solve_lp(c1, A_eq, b_eq, b_eq, lo, hi)
+    if not r1.ok:
+        return None, float("nan"), f"stage 1: {r1.status}"
+    e_star = r1.fun
+    # stage 2: the same rows plus sum(e+ + e-) <= e* (1 + slack) + slack
     c2 = np.concatenate([weights, weights, np.zeros(12)])
-    r2 = linprog(c2, A_ub=c1[None, :], b_ub=[e_star * (1 + STAGE_SLACK) + STAGE_SLACK],
-                 A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs")
-    if r2.status != 0:
-        return r1.x[:n] - r1.x[n:2 * n], e_star, f"stage 2: {r2.message}"
+    r2 = solve_lp(c2, np.vstack([A_eq, c1]), np.append(b_eq, -np.inf),
+                  np.append(b_eq, e_star * (1 + STAGE_SLACK) + STAGE_SLACK), lo, hi)
+    if not r2.ok:
+        return r1.x[:n] - r1.x[n:2 * n], e_star, f"stage 2: {r2.status}"
     return r2.x[:n] - r2.x[n:2 * n], e_star, "optimal"
 
 
@@ -124,18 +125,15 @@ def l1_thrust_lp(
     status : str
         ``"optimal"`` or HiGHS's message.
     """
-    from scipy.optimize import linprog
-
     n = BU.shape[1]
     a, T1, status = max_scaling(BU, d, -ub, ub, a_max=1.0)
     if T1 is None:
         return None, 0.0, f"stage 1: {status}"
-    a_use = a * (1.0 - STAGE_SLACK)
-    bounds = [(0.0, float(u)) for u in ub] * 2
-    r = linprog(np.concatenate([weights, weights]), A_eq=np.hstack([BU, -BU]),
-                b_eq=a_use * d, bounds=bounds, method="highs")
-    if r.status != 0:
-        return T1, a, f"stage 2: {r.message}"
+    b_eq = a * (1.0 - STAGE_SLACK) * d
+    r = solve_lp(np.concatenate([weights, weights]), np.hstack([BU, -BU]), b_eq, b_eq,
+                 np.zeros(2 * n), np.concatenate([ub, ub]))
+    if not r.ok:
+        return T1, a, f"stage 2: {r.status}"
     return r.x[:n] - r.x[n:], a, "optimal"
 
 
