@@ -47,6 +47,7 @@ Inside a simulation loop nothing here raises for a solver failure; it raises
 
 from __future__ import annotations
 
+import math
 import time
 from abc import ABC, abstractmethod
 from collections import OrderedDict
@@ -716,15 +717,17 @@ class Allocator(ABC):
             If every thruster has failed.
         """
         t0 = time.perf_counter()
-        tau = check_tau(tau)
+        tau, size = checked_tau(tau)
         s = self.setup(health)
-        if float(abs(tau).max()) > _TAU_SAFE:
+        if size > _TAU_SAFE:  # some |tau_j| may be; overflow is silenced for those
             with np.errstate(over="ignore", invalid="ignore"):
                 thrust, status, message, solver_status = self._solve(tau, s)
         else:
             thrust, status, message, solver_status = self._solve(tau, s)
         thrust = np.minimum(np.maximum(thrust, s.lb), s.ub)
-        if not np.isfinite(thrust).all():
+        # The bounds are finite, so after the clip only a NaN is left to catch, and a NaN
+        # anywhere makes the sum NaN (cheaper than np.isfinite(...).all() on a few numbers).
+        if math.isnan(sum(thrust.tolist())):
             thrust, status, message = self._finite_fallback(tau, s, thrust, message)
         return AllocationResult(thrust, tau, self.method, time.perf_counter() - t0, s,
                                 status, message, solver_status)
@@ -820,6 +823,17 @@ def _as_weights(value: ArrayLike, name: str) -> NDArray[np.float64]:
 
 def check_tau(tau: ArrayLike) -> NDArray[np.float64]:
     """``tau`` as a fresh finite (6,) float array, else :class:`InputError`."""
+    return checked_tau(tau)[0]
+
+
+def checked_tau(tau: ArrayLike) -> tuple[NDArray[np.float64], float]:
+    """``tau`` as a fresh finite (6,) float array and ``sum_j |tau_j|``, else InputError.
+
+    The sum (in plain Python floats, which overflow to ``inf`` without a numpy warning)
+    bounds every ``|tau_j|``; it is NaN or infinite only for a NaN, an infinity or an
+    overflow, and only then are the values checked one by one. One pass over six numbers
+    instead of three numpy reductions: :meth:`Allocator.allocate` runs it on every call.
+    """
     try:
         arr = np.array(tau, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -830,9 +844,10 @@ def check_tau(tau: ArrayLike) -> NDArray[np.float64]:
             f"tau [N, N m]: expected 6 numbers X, Y, Z, K, M, N (shape (6,)), got shape "
             f"{arr.shape}"
         )
-    if not np.isfinite(arr).all():
+    size = sum(map(abs, arr.tolist()))
+    if not math.isfinite(size) and not np.isfinite(arr).all():
         raise InputError(f"tau [N, N m]: expected finite values, got {arr.tolist()}")
-    return arr
+    return arr, size
 
 
 def check_taus(taus: ArrayLike) -> NDArray[np.float64]:
