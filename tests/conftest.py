@@ -12,6 +12,14 @@ from auvctl.params import load_vehicle  # noqa: E402
 from auvctl.vehicle import VehicleModel  # noqa: E402
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _cache_folder(tmp_path_factory):
+    """Answers the CLI keeps between commands go into the test run's folder, not the user's."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("AUVCTL_CACHE_DIR", str(tmp_path_factory.mktemp("auvctl-cache")))
+        yield
+
+
 @pytest.fixture(scope="session")
 def paper_vehicle():
     return load_vehicle("paper-auv")

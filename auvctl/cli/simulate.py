@@ -39,7 +39,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "with --json)")
     p.add_argument("--no-loop-check", action="store_true",
                    help="skip the check of the linearised sampled loop before the run (a "
-                        "one-line warning when it is unstable or its margins are small)")
+                        "one-line warning when it is unstable or its margins are small; "
+                        "its answer is kept in $AUVCTL_CACHE_DIR, else "
+                        "$XDG_CACHE_HOME/auvctl or ~/.cache/auvctl, so only a scenario's "
+                        "first run pays for it)")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
     p.set_defaults(func=run)
 
@@ -119,11 +122,23 @@ def _loop_warning(scenario) -> str | None:
 
     None when it is fine, and when it cannot be linearised about hover (e.g. a vehicle
     whose working thrusters cannot hold hover): the run itself shows what happens then.
+    The answer is kept in the user's cache folder (:mod:`auvctl.cli._cache`), so only the
+    first run of a scenario pays for python-control.
     """
-    from ..exceptions import AuvctlError
-    from ..linear.tuning import check_scenario_loop, loop_warning
+    from ._cache import cached
 
-    try:
-        return loop_warning(check_scenario_loop(scenario), scenario)
-    except AuvctlError:
-        return None
+    def check() -> str | None:
+        from ..exceptions import AuvctlError
+        from ..linear.tuning import check_scenario_loop, loop_warning
+
+        try:
+            return loop_warning(check_scenario_loop(scenario), scenario)
+        except AuvctlError:
+            return None
+
+    # what the check reads (the warning also names the scenario); the faults by their repr
+    # (exact for floats), as their options are read-only mappings, which do not pickle
+    key = (scenario.name, scenario.vehicle, scenario.gains, scenario.allocator,
+           sorted(dict(scenario.allocator_options).items()), repr(scenario.faults.faults),
+           scenario.options.control_rate)
+    return cached("loop-check", key, check)

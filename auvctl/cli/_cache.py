@@ -1,0 +1,96 @@
+"""Answers kept between commands: a small cache in the user's cache folder, keyed by content.
+
+``auvctl simulate`` checks the scenario's linearised sampled loop before every run. The
+check takes about 0.3 s, but it needs python-control, whose import takes another second:
+more than the 500 s run itself. Its answer (a warning line or none) depends only on the
+scenario's vehicle, gains, allocator, fault schedule and control rate, so it is kept here
+and a later run of the same scenario reads it back.
+
+The cache folder is ``$AUVCTL_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/auvctl``, else
+``~/.cache/auvctl``. An entry is a small JSON file named by the SHA-256 of its key; the key
+holds the inputs and a stamp of the installed code (the size and modification time of
+every auvctl source file, and the versions of numpy, scipy and python-control), so an
+edit or an upgrade never reads an old answer. Entries are written atomically. The cache
+never fails a command: an entry that cannot be read is computed again, a folder that
+cannot be written means no caching. Deleting the folder is always safe.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import pickle
+from collections.abc import Callable
+from functools import lru_cache
+from importlib import metadata
+from pathlib import Path
+from typing import TypeVar
+
+from .._files import write_text
+
+__all__ = ["cache_folder", "cached"]
+
+T = TypeVar("T")
+
+
+def cache_folder() -> Path:
+    """The cache folder (see the module docstring); it may not exist yet."""
+    explicit = os.environ.get("AUVCTL_CACHE_DIR")
+    if explicit:
+        return Path(explicit)
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "auvctl"
+
+
+@lru_cache(maxsize=1)
+def _code_stamp() -> tuple:
+    """Size and modification time of every auvctl source file, and library versions."""
+    root = Path(__file__).resolve().parent.parent
+    files = []
+    for path in sorted(root.rglob("*.py")):
+        st = path.stat()
+        files.append((str(path.relative_to(root)), st.st_size, st.st_mtime_ns))
+    versions = []
+    for dist in ("numpy", "scipy", "control"):
+        try:
+            versions.append((dist, metadata.version(dist)))
+        except metadata.PackageNotFoundError:
+            versions.append((dist, None))
+    return tuple(files), tuple(versions)
+
+
+def cached(namespace: str, key: object, compute: Callable[[], T]) -> T:
+    """``compute()``, or its answer kept from an earlier call with the same key.
+
+    Parameters
+    ----------
+    namespace : str
+        What is cached (a subfolder of the cache folder), e.g. ``"loop-check"``.
+    key : object
+        Everything the answer depends on, picklable (dataclasses, arrays, strings). Equal
+        inputs must pickle alike for a hit; unequal inputs always miss.
+    compute : callable
+        Computes the answer; it must be JSON-serialisable (str, numbers, None, lists,
+        dicts).
+
+    Returns
+    -------
+    The answer.
+    """
+    try:
+        digest = hashlib.sha256(pickle.dumps((_code_stamp(), key), protocol=4)).hexdigest()
+    except (pickle.PicklingError, TypeError, AttributeError, OSError):
+        return compute()
+    path = cache_folder() / namespace / f"{digest}.json"
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))["answer"]
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    answer = compute()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_text(path, json.dumps({"answer": answer}))
+    except (OSError, TypeError, ValueError):
+        pass
+    return answer
