@@ -21,15 +21,10 @@ from typing import Any
 
 from ..exceptions import InputError
 from ..params import Vehicle
-from .base import (
-    MET_TOL,
-    STATUSES,
-    AllocationResult,
-    AllocationSetup,
-    Allocator,
-    BatchAllocationResult,
-)
+from .base import Allocator
 from .pinv import PseudoInverseAllocator, weighted_pinv
+from .result import STATUSES, AllocationResult, BatchAllocationResult
+from .setup import MET_TOL, AllocationSetup
 
 __all__ = [
     "Allocator",

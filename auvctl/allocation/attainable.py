@@ -43,8 +43,8 @@ from .._validate import as_count, make_rng
 from ..health import ThrusterHealth
 from ..params import Vehicle
 from ..vehicle import DOF_NAMES, configuration_matrix
-from .base import MET_TOL, AllocationSetup
 from .pinv import PseudoInverseAllocator
+from .setup import MET_TOL, AllocationSetup
 
 __all__ = [
     "AttainableSet",

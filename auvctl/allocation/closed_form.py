@@ -52,7 +52,8 @@ from ..exceptions import InputError, ParameterError
 from ..health import ThrusterHealth
 from ..params import Vehicle
 from ..vehicle import configuration_matrix
-from .base import AllocationSetup, Allocator
+from .base import Allocator
+from .setup import AllocationSetup
 
 __all__ = [
     "PaperLayout",

@@ -35,8 +35,9 @@ from numpy.typing import NDArray
 
 from ..params import Vehicle
 from .attainable import range_basis
-from .base import AllocationSetup, Allocator
+from .base import Allocator
 from .lp import solve_lp
+from .setup import AllocationSetup
 
 __all__ = ["DirectAllocator", "max_scaling"]
 

@@ -35,8 +35,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import InputError
 from ..params import Vehicle
-from .base import AllocationSetup
 from .rate_limits import DEFAULT_PERIOD, RateLimitedAllocator
+from .setup import AllocationSetup
 
 __all__ = ["DynamicAllocator"]
 

@@ -43,7 +43,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import InputError
 from ..params import Vehicle
-from .base import AllocationSetup, Allocator
+from .base import Allocator
+from .setup import AllocationSetup
 
 __all__ = ["FixedPointAllocator", "FXP_EPSILON", "FXP_MAX_ITER", "FXP_TOL"]
 

@@ -40,9 +40,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..params import Vehicle
 from .attainable import range_basis
-from .base import AllocationSetup, Allocator
+from .base import Allocator
 from .direct import max_scaling
 from .lp import solve_lp
+from .setup import AllocationSetup
 
 __all__ = ["L1Allocator", "l1_error_lp", "l1_thrust_lp"]
 

@@ -7,7 +7,7 @@ and under the paper's double fault (T1 and T4), and tabulates per method and hea
   number; a shared machine, so a ratio between methods rather than an absolute figure);
 - **met share** (Bodson's measure): the share of the attainable set on which the method
   meets the demand exactly (status ``"ok"``, residual below
-  :data:`~auvctl.allocation.base.MET_TOL`), estimated from ``n_inside`` demands drawn
+  :data:`~auvctl.allocation.setup.MET_TOL`), estimated from ``n_inside`` demands drawn
   uniformly by volume from the health state's attainable set, with its binomial standard
   error ``sqrt(p (1 - p) / n)``;
 - outside the set (``n_outside`` demands drawn uniformly from ``OUTSIDE_SCALE`` times the

@@ -39,7 +39,8 @@ from numpy.typing import ArrayLike, NDArray
 from ..exceptions import InputError
 from ..health import ThrusterHealth
 from ..params import Vehicle
-from .base import AllocationSetup, Allocator
+from .base import Allocator
+from .setup import AllocationSetup
 
 __all__ = ["PseudoInverseAllocator", "weighted_pinv"]
 

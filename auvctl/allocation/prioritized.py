@@ -42,7 +42,7 @@ skipped.
 Variables are scaled (``x_k = T_k / (e_k T_max,k)``, box ``[-1, 1]``, failed thrusters
 removed) and the objective divided by ``T_ref^2`` as in :mod:`auvctl.allocation.qp`.
 
-Statuses are those of :mod:`auvctl.allocation.base`; a DAQP failure at any level gives
+Statuses are those of :mod:`auvctl.allocation.result`; a DAQP failure at any level gives
 status ``"fallback"`` with the clipped pseudo-inverse's thrusts, and the message names the
 level.
 """
@@ -60,8 +60,9 @@ from ..exceptions import InputError
 from ..kinematics import DOF_NAMES
 from ..params import Vehicle
 from ..thruster import thrust_bounds
-from .base import MET_TOL, AllocationSetup, Allocator
+from .base import Allocator
 from .pinv import weighted_pinv
+from .setup import MET_TOL, AllocationSetup
 
 __all__ = ["PrioritizedAllocator", "DEFAULT_LEVELS", "PRIORITY_DAQP_SETTINGS",
            "PROX_RETRIES", "parse_levels"]

@@ -33,8 +33,9 @@ from numpy.typing import ArrayLike, NDArray
 from ..exceptions import InputError
 from ..params import Vehicle
 from ..vehicle import DOF_NAMES
-from .base import AllocationSetup, Allocator
+from .base import Allocator
 from .pinv import weighted_pinv
+from .setup import AllocationSetup
 
 __all__ = ["PX4Allocator", "PX4_PRIORITY", "desaturation_gain"]
 

@@ -77,8 +77,9 @@ from ..exceptions import InputError
 from ..health import ThrusterHealth
 from ..params import Vehicle
 from ..thruster import thrust_bounds
-from .base import AllocationSetup, Allocator
+from .base import Allocator
 from .pinv import weighted_pinv
+from .setup import AllocationSetup
 
 __all__ = ["QPFormulation", "QPAllocator", "DEFAULT_EPSILON", "CLARABEL_OPTIONS",
            "CLARABEL_RETRY"]

@@ -26,8 +26,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..params import Vehicle
-from .base import AllocationSetup, Allocator
+from .base import Allocator
 from .pinv import weighted_pinv
+from .setup import AllocationSetup
 
 __all__ = ["RedistributedPinvAllocator", "redistributed_pinv"]
 

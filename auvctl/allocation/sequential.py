@@ -47,7 +47,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..params import Vehicle
 from .attainable import range_basis
-from .base import AllocationSetup, Allocator
+from .base import Allocator
+from .setup import AllocationSetup
 
 __all__ = ["SequentialLSAllocator", "sequential_ls", "SLSInfo"]
 
