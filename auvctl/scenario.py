@@ -79,7 +79,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .allocation import ALLOCATOR_NAMES, Allocator, make_allocator
+from .allocation import ALLOCATOR_NAMES, ALLOCATORS, Allocator, make_allocator
 from .config import MAX_MAGNITUDE, TableReader, builtin_names, read_toml, resolve_file
 from .controller import ControllerGains
 from .exceptions import InputError, ParameterError
@@ -180,8 +180,20 @@ class Scenario:
         if checked is not None:
             return checked
         where = f"{self.file or self.name}: allocator"
+        options = dict(self.allocator_options)
+        # A rate-limited method bounds the thrust change over one control period: that of
+        # the loop it runs in, never an assumed one.
+        control_period = 1.0 / self.options.control_rate
+        if "period" in ALLOCATORS[self.allocator].accepted():
+            given = options.setdefault("period", control_period)
+            if not (isinstance(given, int | float) and not isinstance(given, bool)
+                    and abs(given - control_period) <= 1e-9 * control_period):
+                raise ParameterError(
+                    f"{where}: period = {given!r} s differs from the control period "
+                    f"1 / simulation.control_rate = {control_period:g} s; the rate limits "
+                    "must be those of the loop's period (leave period out to get it)")
         try:
-            return make_allocator(self.allocator, self.vehicle, **dict(self.allocator_options))
+            return make_allocator(self.allocator, self.vehicle, **options)
         except TypeError as exc:
             raise ParameterError(f"{where}: an option is not accepted by {self.allocator!r} "
                                  f"({exc}); options given: "

@@ -14,7 +14,7 @@ from auvctl import load_vehicle
 from auvctl.allocation import make_allocator
 from auvctl.allocation.pinv import weighted_pinv
 from auvctl.allocation.rate_limits import ThrustRateLimits
-from auvctl.exceptions import InputError
+from auvctl.exceptions import InputError, ParameterError
 from auvctl.health import ThrusterHealth
 from auvctl.scenario import load_scenario
 from auvctl.thruster import thruster_rhs
@@ -127,3 +127,21 @@ def test_closed_loop_resets_the_allocator_memory():
     b = sc.run(allocator=alloc)  # same instance: reset() at the start makes it identical
     np.testing.assert_array_equal(a.thrust_command, b.thrust_command)
     assert set(a.allocation_status) <= {"ok", "saturated", "dof_lost"}
+
+
+@pytest.mark.parametrize("name", ["sls-rate", "dynamic"])
+def test_a_scenario_gives_the_rate_limited_methods_its_control_period(name):
+    # at 50 Hz the thrust may change only as much as the rotor allows in 0.02 s, not in
+    # the 0.1 s the methods assume without a scenario
+    sc = load_scenario("paper-case2", [f'allocator.name="{name}"',
+                                       "simulation.control_rate=50.0"])
+    a = sc.make_allocator()
+    assert a.period == pytest.approx(0.02, rel=1e-15)
+    same = load_scenario("paper-case2", [f'allocator.name="{name}"',
+                                         "simulation.control_rate=50.0",
+                                         "allocator.period=0.02"])
+    assert same.make_allocator().period == pytest.approx(0.02, rel=1e-15)
+    with pytest.raises(ParameterError, match=r"period = 0.1 s differs from the control "
+                                             r"period 1 / simulation.control_rate = 0.02 s"):
+        load_scenario("paper-case2", [f'allocator.name="{name}"',
+                                      "simulation.control_rate=50.0", "allocator.period=0.1"])
