@@ -245,3 +245,15 @@ def test_unsupported_option_is_a_clear_error():
         make_allocator("lp-thrust", PAPER, dof_weights=np.ones(6))
     with pytest.raises(InputError, match="priority"):
         make_allocator("px4", PAPER, priority=["X", "Y"])
+
+
+def test_a_residual_without_an_active_bound_is_not_blamed_on_the_bounds():
+    # the fixed-point method's effort term (epsilon 1e-3) leaves about 1e-3 of a small
+    # demand unmet with every thrust far inside its bounds (about 80 N on this vehicle)
+    a = make_allocator("fixed-point", load_vehicle("paper-auv"))
+    r = a.allocate([10.0, 0, 0, 0, 0, 0])
+    assert not r.saturated.any()
+    assert r.status == "saturated"
+    assert "no thruster is at a bound" in r.message and "prevent" not in r.message
+    big = a.allocate([400.0, 0, 0, 0, 0, 0])  # beyond the 158 N the set allows in surge
+    assert big.saturated.any() and "thrust bounds prevent meeting the demand" in big.message

@@ -199,7 +199,8 @@ def compare_methods(
                f"3 / n = {3 / n_inside:.2g} at 95 % confidence (rule of three)",
                "fixed-point never meets a demand exactly: its effort term (epsilon = 1e-3) "
                "leaves a residual of about 1e-3 of the demand, above the 1e-6 tolerance; "
-               "the base classification then reports 'saturated'",
+               "its status is then 'saturated', with a message saying that no thruster is "
+               "at a bound where none is",
                "us per call: wall time on a shared 2-core machine; ratios between methods "
                "are meaningful, absolute values vary by about 2x between runs"))
     result = MethodComparison(table=table)

@@ -19,8 +19,11 @@ Statuses (:data:`STATUSES`), in the order they are decided:
     coupling such as yaw tied to surge and sway); the message names the DOFs. The rest is
     allocated as well as the method can.
 ``"saturated"``
-    Every direction of the demand is producible, but the thrust bounds keep the method from
-    meeting it: ``|residual| > tolerance``.
+    Every direction of the demand is producible, but the method does not meet it:
+    ``|residual| > tolerance``. Almost always the thrust bounds keep it from doing so (the
+    message names the thrusters at their bounds); with no thruster at a bound the message
+    says so instead: the method's own trade-off (the fixed-point method's effort term, an
+    iteration limit) left the residual.
 ``"ok"``
     The demand is met (to :data:`~auvctl.allocation.setup.MET_TOL`). Thrusters may still
     sit at a bound; see ``saturated``.

@@ -233,9 +233,12 @@ class AllocationSetup:
         worst = float(abs(residual).max())
         if worst > MET_TOL * scale:
             at = [self.names[i] for i in np.flatnonzero(saturated)]
+            if not at:  # no bound is active: the method's own trade-off, not the bounds
+                return "saturated", (
+                    "the demand is not met although no thruster is at a bound (the "
+                    "method's own trade-off, e.g. an effort term or an iteration limit); "
+                    f"max |residual| = {worst:.4g} [N, N m]")
             return "saturated", (
-                "thrust bounds prevent meeting the demand"
-                + (f" ({', '.join(at)} at their bounds)" if at else "")
-                + f"; max |residual| = {worst:.4g} [N, N m]"
-            )
+                f"thrust bounds prevent meeting the demand ({', '.join(at)} at their "
+                f"bounds); max |residual| = {worst:.4g} [N, N m]")
         return "ok", ""
