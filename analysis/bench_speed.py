@@ -10,7 +10,8 @@ Measured:
 - the paper's Case 2 (500 s) with the pseudo-inverse, the closed forms and the fast QP at
   10 Hz and 50 Hz control: best wall time of ``--repeat`` runs after one warm-up run;
 - ``auvctl simulate paper-case2`` as a process (with and without its figures): the first
-  call with an empty compile cache (what a fresh install pays) and the next ones;
+  call with an empty compile cache and no kept answers (what a fresh install pays) and the
+  next ones;
 - the 100-run ``horizontal-faults`` campaign on 2 worker processes (``--campaign``):
   process wall time and peak memory (sum over the process tree, sampled every 0.1 s);
 - ``auvctl report --quick`` and the full report of ``make demo`` (``--report``,
@@ -160,12 +161,15 @@ def measure(tree: Path, args: argparse.Namespace, baseline: bool = False) -> dic
         f"{k} {1e6 * v:.1f} us" for k, v in rec["allocation_per_call_s"].items()), flush=True)
     with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as tmp:
         cli = {}
+        # both caches start empty: Numba's machine code and the CLI's kept answers (the
+        # loop check of simulate); an older tree ignores the second
+        caches = {"NUMBA_CACHE_DIR": cache, "AUVCTL_CACHE_DIR": f"{cache}/answers"}
         sim = ["simulate", "paper-case2", "--out", f"{tmp}/sim", "--overwrite", "--no-progress"]
-        cli["first_no_figures"] = _process(tree, sim + ["--no-figures"], NUMBA_CACHE_DIR=cache)
+        cli["first_no_figures"] = _process(tree, sim + ["--no-figures"], **caches)
         cli["later_no_figures"] = min(
-            (_process(tree, sim + ["--no-figures"], NUMBA_CACHE_DIR=cache) for _ in range(3)),
+            (_process(tree, sim + ["--no-figures"], **caches) for _ in range(3)),
             key=lambda r: r["wall_time_s"])
-        cli["later_with_figures"] = _process(tree, sim, NUMBA_CACHE_DIR=cache)
+        cli["later_with_figures"] = _process(tree, sim, **caches)
         rec["cli_simulate"] = cli
         for k, v in cli.items():
             print(f"  auvctl simulate paper-case2 ({k}): {v['wall_time_s']:.2f} s", flush=True)
@@ -173,18 +177,18 @@ def measure(tree: Path, args: argparse.Namespace, baseline: bool = False) -> dic
             rec["campaign"] = _process(tree, ["campaign", "horizontal-faults", "--workers", "2",
                                               "--out", f"{tmp}/camp", "--overwrite",
                                               "--no-figures", "--no-progress"],
-                                       NUMBA_CACHE_DIR=cache)
+                                       **caches)
             print(f"  campaign horizontal-faults (100 runs, 2 workers): "
                   f"{rec['campaign']['wall_time_s']:.1f} s, "
                   f"{rec['campaign']['peak_rss_MB']:.0f} MB", flush=True)
         if args.report or args.report_full:
             rec["report_quick"] = _process(tree, ["report", "--quick", "--out", f"{tmp}/rq",
-                                                  "--overwrite"], NUMBA_CACHE_DIR=cache)
+                                                  "--overwrite"], **caches)
             print(f"  report --quick: {rec['report_quick']['wall_time_s']:.1f} s, "
                   f"{rec['report_quick']['peak_rss_MB']:.0f} MB", flush=True)
         if args.report_full and (not baseline or args.report_full_baseline):
             rec["report_full"] = _process(tree, ["report", "--out", f"{tmp}/rf", "--overwrite"],
-                                          NUMBA_CACHE_DIR=cache)
+                                          **caches)
             print(f"  report (make demo): {rec['report_full']['wall_time_s']:.1f} s, "
                   f"{rec['report_full']['peak_rss_MB']:.0f} MB", flush=True)
     return rec
