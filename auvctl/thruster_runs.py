@@ -24,11 +24,11 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
-from . import simulation_kernel as kernel
 from ._files import atomic_write
 from ._validate import as_count
 from .exceptions import InputError
 from .faults import ThrusterCondition, condition_for
+from .simulation_primitives import rotor_series_rk4
 from .thruster import (
     ThrusterParams,
     armature_current,
@@ -333,7 +333,7 @@ def simulate_thrusters(
     with 2.5 ms steps -- independently of the detector's own model, which uses the
     closed-form solution -- and the fault, if any, switches the condition at ``t_fault``
     exactly (the interval is split there). The loop runs compiled
-    (:func:`auvctl.simulation_kernel.rotor_series_rk4`, the arithmetic of
+    (:func:`auvctl.simulation_primitives.rotor_series_rk4`, the arithmetic of
     :func:`auvctl.thruster.rotor_step`).
 
     Parameters
@@ -370,9 +370,9 @@ def simulate_thrusters(
                                   for x in cond.rotor_coefficients(plant)] for cond in conds])
     jammed = np.ascontiguousarray([cond.jammed for cond in conds])
     late = np.zeros(N, dtype=bool)  # the faulty plant at the end of interval k
-    kernel.rotor_series_rk4(np.ascontiguousarray(V), float(dt), coef, jammed,
-                            math.inf if not fault or t_fault is None else float(t_fault),
-                            0.0025, n, late)
+    rotor_series_rk4(np.ascontiguousarray(V), float(dt), coef, jammed,
+                     math.inf if not fault or t_fault is None else float(t_fault),
+                     0.0025, n, late)
     cur = np.where(late[:, None], armature_current(n, V, faulty.resistance_params(plant)),
                    armature_current(n, V, nominal.resistance_params(plant)))
     return ThrusterRun(t, V, n, cur, t_fault if fault else None)

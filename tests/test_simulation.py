@@ -16,7 +16,7 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
-from auvctl import simulation_kernel
+from auvctl import simulation_primitives
 from auvctl.allocation import make_allocator
 from auvctl.exceptions import ParameterError, SimulationError
 from auvctl.faults import (
@@ -112,15 +112,15 @@ def test_rotor_closed_form_on_the_paper_thruster(paper_vehicle):
 # Compiled vehicle right-hand side
 # ---------------------------------------------------------------------------------------
 def _vehicle_rhs_scalar(model, current):
-    """``f(x, tau) -> x_dot`` of the compiled loop (auvctl.simulation_kernel.vehicle_rhs)."""
+    """``f(x, tau) -> x_dot`` of the compiled loop (auvctl.simulation_primitives.vehicle_rhs)."""
     v = model.vehicle
-    vp = simulation_kernel.vehicle_vector(model.M, model.M_inv, v.linear_damping,
-                                          v.quadratic_damping, v.weight, v.buoyancy, v.r_G,
-                                          v.r_B, np.asarray(current, float))
+    vp = simulation_primitives.vehicle_vector(model.M, model.M_inv, v.linear_damping,
+                                              v.quadratic_damping, v.weight, v.buoyancy,
+                                              v.r_G, v.r_B, np.asarray(current, float))
 
     def f(x, tau):
         out = np.empty(12)
-        simulation_kernel.vehicle_rhs(np.asarray(x, float), np.asarray(tau, float), vp, out)
+        simulation_primitives.vehicle_rhs(np.asarray(x, float), np.asarray(tau, float), vp, out)
         return out
 
     return f

@@ -1,5 +1,8 @@
 """The compiled closed loop, piece by piece, against the Python model functions.
 
+The pieces are the model functions of :mod:`auvctl.simulation_primitives` and the interval
+loop of :mod:`auvctl.simulation_kernel` built on them.
+
 Each compiled function computes the same formula as a Python function of the library, in
 the same order of operations where that order is visible, so the two agree to round-off:
 1e-12 relative (with a 1e-12 absolute floor for values that are zero) is three orders of
@@ -18,11 +21,12 @@ import pytest
 from numpy.testing import assert_allclose
 
 from auvctl import simulation_kernel as kern
+from auvctl import simulation_primitives as prims
 from auvctl.allocation import make_allocator
 from auvctl.controller import ControllerGains, control_law
 from auvctl.faults import ThrusterCondition
 from auvctl.health import ThrusterHealth
-from auvctl.simulation import _Plant
+from auvctl.simulation_loops import Plant
 from auvctl.thruster import TWO_PI, per_thruster, rotor_speed_zoh
 from auvctl.vehicle import VehicleModel
 
@@ -58,11 +62,11 @@ def _python_piece(model, current, pl, y, n0, V, dt, steps):
 
 def _vp(model: VehicleModel, current=(0.0, 0.0, 0.0)) -> np.ndarray:
     v = model.vehicle
-    return kern.vehicle_vector(model.M, model.M_inv, v.linear_damping, v.quadratic_damping,
+    return prims.vehicle_vector(model.M, model.M_inv, v.linear_damping, v.quadratic_damping,
                                v.weight, v.buoyancy, v.r_G, v.r_B, np.asarray(current, float))
 
 
-def _plant_row(pl: _Plant) -> np.ndarray:
+def _plant_row(pl: Plant) -> np.ndarray:
     return kern.plant_row(a=pl.a, b=pl.b, c=pl.c, jammed=pl.jammed, thrust_gain=pl.thrust_gain,
                           Km2pi=TWO_PI * per_thruster(pl.params.Km, pl.a.size),
                           Ra=per_thruster(pl.params_R.Ra, pl.a.size),
@@ -100,14 +104,14 @@ def test_rotor_speed_equals_the_vectorised_closed_form(seed):
     V[0] = 0.0  # no voltage: the speed decays, no branch choice by the sign of V
     t = np.linspace(0, 0.4, 17)
     ref = rotor_speed_zoh(n0, V, t, a, b, c)
-    got = np.array([[kern.rotor_speed(n0[i], V[i], tk, a[i], b[i], c[i]) for tk in t]
+    got = np.array([[prims.rotor_speed(n0[i], V[i], tk, a[i], b[i], c[i]) for tk in t]
                     for i in range(m)])
     assert_allclose(got, ref, rtol=RTOL, atol=ATOL)
 
 
 def test_rotor_speed_at_rest_without_voltage_stays_zero():
     # n0 = 0, V = 0: no sign to follow; the exact solution is n = 0 for all t.
-    assert kern.rotor_speed(0.0, 0.0, 0.3, 5.0, 20.0, 0.1) == 0.0
+    assert prims.rotor_speed(0.0, 0.0, 0.3, 5.0, 20.0, 0.1) == 0.0
 
 
 # ---------------------------------------------------------------------------------------
@@ -123,7 +127,7 @@ def test_vehicle_rhs_equals_the_model(paper_model, current):
         x = np.concatenate([rng.normal(size=3) * 5, rng.uniform(-0.8, 0.8, 3),
                             rng.normal(size=6) * 0.5])
         tau = rng.normal(size=6) * 100
-        kern.vehicle_rhs(x, tau, vp, out)
+        prims.vehicle_rhs(x, tau, vp, out)
         assert_allclose(out, paper_model.rhs(0.0, x, tau, cur), rtol=RTOL, atol=ATOL)
 
 
@@ -138,7 +142,7 @@ def test_vehicle_rhs_with_buoyancy_and_offsets(paper_vehicle):
     for _ in range(20):
         x = rng.normal(size=12) * 0.4
         tau = rng.normal(size=6) * 50
-        kern.vehicle_rhs(x, tau, vp, out)
+        prims.vehicle_rhs(x, tau, vp, out)
         assert_allclose(out, model.rhs(0.0, x, tau, (0.1, 0.2, 0.0)), rtol=RTOL, atol=ATOL)
 
 
@@ -156,7 +160,7 @@ def test_control_law_equals_the_python_law():
                                 rng.uniform(-4, 4, 1), rng.normal(size=6) * 0.3])
             ref = np.concatenate([rng.normal(size=3) * scale, rng.uniform(-0.5, 0.5, 2),
                                   rng.uniform(-4, 4, 1)])  # yaw errors beyond +-pi: wrapped
-            kern.control_law(x, ref, g, tau)
+            prims.control_law(x, ref, g, tau)
             assert_allclose(tau, control_law(x[:6], x[6:], ref, gains), rtol=RTOL, atol=ATOL)
 
 
@@ -164,7 +168,7 @@ def test_control_law_equals_the_python_law():
 def test_yaw_wrap_equals_numpys(angle):
     from auvctl.controller import wrap_angle
 
-    assert kern._wrap(angle) == float(wrap_angle(angle))
+    assert prims._wrap(angle) == float(wrap_angle(angle))
 
 
 # ---------------------------------------------------------------------------------------
@@ -187,13 +191,13 @@ def test_linear_allocation_equals_the_allocator(paper_vehicle, method, key, scal
     V = np.empty(6)
     for health in _health_states(paper_vehicle):
         s = alloc.setup(health)
-        data = kern.allocation_data(lb=s.lb, ub=s.ub, inv_e_Tnn=s._inv_e_Tnn, k1=s._k1,
+        data = prims.allocation_data(lb=s.lb, ub=s.ub, inv_e_Tnn=s._inv_e_Tnn, k1=s._k1,
                                     k2=s._k2, V_limit=s._V_limit, V_max=V_max)
         G = s.data[key]
         # Demands from inside the bounds to ten times beyond them (clipping, scaling).
         for tau in rng.normal(size=(40, 6)) * np.geomspace(5, 500, 40)[:, None]:
             ref = alloc.allocate(tau, health)
-            kern.linear_allocation(tau, G, data, scale, T, V)
+            prims.linear_allocation(tau, G, data, scale, T, V)
             assert_allclose(T, ref.thrust, rtol=RTOL, atol=ATOL)
             assert_allclose(V, np.clip(ref.voltage, -V_max, V_max), rtol=RTOL, atol=ATOL)
 
@@ -204,7 +208,7 @@ def test_linear_allocation_equals_the_allocator(paper_vehicle, method, key, scal
 @pytest.mark.parametrize("cond", ["nominal", "mixed"])
 @pytest.mark.parametrize("steps", [1, 2, 5])
 def test_piece_equals_the_python_piece(paper_vehicle, paper_model, cond, steps):
-    pl = _Plant(paper_vehicle, _conditions(6)[cond])
+    pl = Plant(paper_vehicle, _conditions(6)[cond])
     vp = _vp(paper_model, (0.1, -0.05, 0.0))
     plant = _plant_row(pl)[None]
     Bm = np.ascontiguousarray(paper_model.B)
@@ -227,9 +231,9 @@ def test_interval_splits_at_plant_changes_like_the_python_loop(paper_vehicle, pa
     # Two changes inside one 0.1 s interval (at 0.023 s and 0.061 s), the second jams T2:
     # the interval is three pieces of 1, 1 and 1 RK4 steps (ceil(2 * 0.023 / 0.1) ...).
     conds = _conditions(6)
-    plants = [_Plant(paper_vehicle, conds["nominal"]),
-              _Plant(paper_vehicle, conds["nominal"].with_modifiers(3, {"thrust_scale": 0.0})),
-              _Plant(paper_vehicle, conds["mixed"])]
+    plants = [Plant(paper_vehicle, conds["nominal"]),
+              Plant(paper_vehicle, conds["nominal"].with_modifiers(3, {"thrust_scale": 0.0})),
+              Plant(paper_vehicle, conds["mixed"])]
     starts = np.array([0.0, 0.023, 0.061])
     table = np.stack([_plant_row(p) for p in plants])
     vp = _vp(paper_model)
@@ -271,7 +275,7 @@ def test_rotor_rk4_equals_the_python_rk4_step():
         n0 = rng.uniform(-12, 12, m)
         V = rng.uniform(-30, 30, m)
         ref = rotor_step(n0, V, (a, b, c), dt, jammed=jammed, max_step=0.0025)
-        kern.rotor_rk4(n0, V, a, b, c, dt, 0.0025, jammed, out)
+        prims.rotor_rk4(n0, V, a, b, c, dt, 0.0025, jammed, out)
         assert_allclose(out, ref, rtol=RTOL, atol=ATOL)
         assert out[2] == 0.0
 
@@ -396,5 +400,5 @@ def test_rotor_speeds_of_many_rotors_equal_the_closed_form():
     a, b, c = rng.uniform(1, 10, m), rng.uniform(1, 30, m), rng.uniform(0, 2, m)
     n0, V = rng.uniform(-12, 12, m), rng.uniform(-60, 60, m)
     out = np.empty(m)
-    kern.rotor_speeds(n0, V, 0.1, a, b, c, out)
+    prims.rotor_speeds(n0, V, 0.1, a, b, c, out)
     assert_allclose(out, rotor_speed_zoh(n0, V, [0.1], a, b, c)[:, 0], rtol=RTOL, atol=ATOL)

@@ -28,12 +28,12 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .. import simulation_kernel as kernel
 from ..config import MAX_MAGNITUDE
 from ..exceptions import InputError, ParameterError
 from ..faults import ThrusterCondition, ThrusterMeasurement
 from ..health import ThrusterHealth
 from ..params import Vehicle
+from ..simulation_primitives import rotor_speeds
 from ..thruster import (
     TWO_PI,
     ThrusterParams,
@@ -110,7 +110,7 @@ class VoltageDrivenModel:
         # auvctl.thruster.rotor_speed_zoh): exact, and 7 times cheaper than RK4 sub-steps.
         # Evaluated compiled, one call per step.
         n = np.empty(self.m)
-        kernel.rotor_speeds(self.n, V, float(dt), a, b, c, n)
+        rotor_speeds(self.n, V, float(dt), a, b, c, n)
         self.n = n
         return armature_current(self.n, V, self.p)
 
