@@ -356,6 +356,18 @@ def _dot6(vp: np.ndarray, o: int, x0: float, x1: float, x2: float, x3: float, x4
 
 
 @njit(cache=True)
+def _rotation_j1(cf: float, sf: float, ct: float, st: float, cp: float,
+                 sp: float) -> tuple[float, ...]:
+    """The nine entries of ``J1(Theta) = Rz(psi) Ry(theta) Rx(phi)``, body to NED (Fossen
+    2021 Eq. 2.18), row by row, from ``cf, sf, ct, st, cp, sp``: the cosines and sines of
+    roll ``phi``, pitch ``theta`` and yaw ``psi`` (for :func:`vehicle_rhs` and
+    :func:`control_law`)."""
+    return (cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st,
+            sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf,
+            -st, ct * sf, ct * cf)
+
+
+@njit(cache=True)
 def vehicle_rhs(x: np.ndarray, tau: np.ndarray, vp: np.ndarray, out: np.ndarray) -> None:
     """Fossen's 6-DOF equations: ``out = [eta_dot, nu_dot]`` for ``x = [eta, nu]``.
 
@@ -391,15 +403,7 @@ def vehicle_rhs(x: np.ndarray, tau: np.ndarray, vp: np.ndarray, out: np.ndarray)
     st = math.sin(th)
     cp = math.cos(psi)
     sp = math.sin(psi)
-    R00 = cp * ct
-    R01 = -sp * cf + cp * st * sf
-    R02 = sp * sf + cp * cf * st
-    R10 = sp * ct
-    R11 = cp * cf + sf * st * sp
-    R12 = -cp * sf + st * sp * cf
-    R20 = -st
-    R21 = ct * sf
-    R22 = ct * cf
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = _rotation_j1(cf, sf, ct, st, cp, sp)
     t1 = sf * q + cf * r
     vcn = vp[VP_CURRENT]
     vce = vp[VP_CURRENT + 1]
@@ -497,15 +501,7 @@ def control_law(x: np.ndarray, eta_ref: np.ndarray, gains: np.ndarray,
     st = math.sin(x[4])
     cp = math.cos(x[5])
     sp = math.sin(x[5])
-    R00 = cp * ct
-    R01 = -sp * cf + cp * st * sf
-    R02 = sp * sf + cp * cf * st
-    R10 = sp * ct
-    R11 = cp * cf + sf * st * sp
-    R12 = -cp * sf + st * sp * cf
-    R20 = -st
-    R21 = ct * sf
-    R22 = ct * cf
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = _rotation_j1(cf, sf, ct, st, cp, sp)
     # Eq. 19: translational loop in NED, |v_r| saturated at v_max.
     v0 = k_rho * (eta_ref[0] - x[0])
     v1 = k_rho * (eta_ref[1] - x[1])
