@@ -60,6 +60,7 @@ __all__ = [
     "run_intervals",
     "log_columns",
     "plant_row",
+    "warm_up",
     "PLANT_FIELDS",
 ]
 
@@ -422,7 +423,7 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
     epoch_starts, plant, Bm, vp : ndarray
         Plant (see :func:`advance_interval`).
     limits : (3,) ndarray
-        Divergence guards: max speed [m/s], max rate [rad/s], max |pitch| [rad].
+        Divergence guards: max speed [m/s], max rate [rad/s], max ``|pitch|`` [rad].
     log : (K + 1, columns) ndarray
         The log (:func:`log_columns`).
 

@@ -53,7 +53,8 @@ class SimulationOptions:
     Attributes
     ----------
     control_rate : float, default 10
-        Controller sampling rate [Hz] (see :data:`DEFAULT_CONTROL_RATE`).
+        Controller sampling rate [Hz] (see
+        :data:`~auvctl.simulation_options.DEFAULT_CONTROL_RATE`).
     substeps : int, default 2
         RK4 steps of the vehicle equations per control interval (``zoh-exact`` only); 2 at
         10 Hz is a 0.05 s step. Halving the step changes the paper's 500 s missions by
@@ -71,8 +72,8 @@ class SimulationOptions:
         Divergence guard on ``|theta|`` [rad] (80 deg; the Euler angles are singular at 90).
     max_steps : int, default 1_000_000
         Largest run accepted, in integration steps (control steps times ``substeps``),
-        checked before anything is allocated (:data:`DEFAULT_MAX_STEPS`). Raise it for a
-        longer run.
+        checked before anything is allocated
+        (:data:`~auvctl.simulation_options.DEFAULT_MAX_STEPS`). Raise it for a longer run.
 
     Raises
     ------
@@ -114,7 +115,8 @@ class SimulationOptions:
 
 def check_run_size(duration: float, options: SimulationOptions) -> int:
     """Check that a run of ``duration`` [s] fits :attr:`SimulationOptions.max_steps` and
-    that its RK4 step is at most :data:`MAX_RK4_STEP`; return its integration steps.
+    that its RK4 step is at most :data:`~auvctl.simulation_options.MAX_RK4_STEP`; return
+    its integration steps.
 
     Parameters
     ----------
