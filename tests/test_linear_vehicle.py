@@ -194,3 +194,17 @@ def test_analytic_jacobian_input_matrix(paper_model):
     _, B = analytic_jacobian(paper_model, np.zeros(12))
     assert_allclose(B[6:], paper_model.M_inv)
     assert not B[:6].any()
+
+
+def test_a_speed_whose_force_overflows_is_refused(paper_vehicle):
+    # quadratic drag at 1e200 m/s is about 1e401 N: beyond the float range
+    with pytest.raises(InputError, match="overflows the float range"):
+        operating_point(paper_vehicle, np.zeros(6), [1e200, 0, 0, 0, 0, 0])
+
+
+def test_a_step_that_flips_the_vehicle_says_so(paper_vehicle):
+    # at 1e5 m/s the Munk moment turns the vehicle over within seconds: the Euler-angle
+    # model reaches pitch +-90 deg, and the comparison explains why it cannot go on
+    op = operating_point(paper_vehicle, np.zeros(6), [1e5, 0, 0, 0, 0, 0])
+    with pytest.raises(SingularityError, match=r"X step pitched to \+-90 deg within 10 s"):
+        vehicle_step_comparison(paper_vehicle, op, 0, 0.1, 10.0, 101)

@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
 from .._validate import as_vector
-from ..exceptions import InputError
+from ..exceptions import InputError, SimulationError, SingularityError
 from ..kinematics import (
     DOF_LABELS,
     ETA_NAMES,
@@ -198,12 +198,18 @@ def operating_point(vehicle: Vehicle, eta: ArrayLike, nu: ArrayLike, name: str |
         u, v, w = nu[:3]
         name = "hover" if not np.any(nu) else f"cruise u={u:.3g} v={v:.3g} w={w:.3g} m/s"
     x0 = np.concatenate([eta, nu])
-    # Analytic guess, then python-control's root finder: the states are fixed except the
+    with np.errstate(over="ignore", invalid="ignore"):
+        tau_guess = (coriolis_from_mass(model.M, nu) @ nu
+                     + (model._lin + model._quad * np.abs(nu)) * nu
+                     + restoring_forces(vehicle, eta))
+    if not np.all(np.isfinite(tau_guess)):
+        raise InputError(
+            f"operating point nu = {nu[:3].tolist()} m/s: the force that holds this motion "
+            "overflows the float range (drag grows with the square of the speed); expected "
+            "a speed the vehicle model can represent")
+    # Analytic guess (above), then python-control's root finder: the states are fixed except the
     # velocities, which are fixed through the outputs, and the six inputs are free; the
     # constraints are nu_dot = 0 (six) and y_nu = nu (six).
-    tau_guess = (coriolis_from_mass(model.M, nu) @ nu
-                 + (model._lin + model._quad * np.abs(nu)) * nu
-                 + restoring_forces(vehicle, eta))
     sys = vehicle_nlsys(model)
     op = ct.find_operating_point(
         sys, x0, tau_guess, outputs=x0, state_indices=list(range(6)),
@@ -784,8 +790,18 @@ def vehicle_step_comparison(
     t = np.linspace(0.0, float(duration), n_points)
     tau1 = op.tau.copy()
     tau1[dof] += step
-    sol = solve_ivp(lambda _t, x: model.rhs(_t, x, tau1), (0.0, t[-1]), op.x, t_eval=t,
-                    rtol=1e-10, atol=1e-13, method="DOP853")
+    what = (f"{op.name}: the nonlinear vehicle under a {step:g} {'N' if dof < 3 else 'N m'} "
+            f"{'XYZKMN'[dof]} step")
+    try:
+        sol = solve_ivp(lambda _t, x: model.rhs(_t, x, tau1), (0.0, t[-1]), op.x, t_eval=t,
+                        rtol=1e-10, atol=1e-13, method="DOP853")
+    except SingularityError as exc:
+        raise SingularityError(
+            f"{what} pitched to +-90 deg within {float(duration):g} s: the motion is far "
+            "from a stable one here, so there is no step response to compare with the "
+            f"linear model's ({exc})") from exc
+    if not sol.success:
+        raise SimulationError(f"{what}: the integration failed ({sol.message})")
     x_op = op.x[None, :] + np.outer(t, model.rhs(0.0, op.x, op.tau))  # operating trajectory
     dx_nl = sol.y.T - x_op
     U = np.zeros((6, t.size))
