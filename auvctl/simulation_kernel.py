@@ -17,10 +17,11 @@ with the Python model functions to 1e-12:
   constant health estimate when both are compiled.
 
 ``python -m auvctl.simulation_kernel`` compiles the loop into Numba's cache
-(:func:`warm_up`). Numba checks a cached function against its own file only: after a
-change of :mod:`auvctl.simulation_primitives` alone, the loop cached from this file still
-holds the old primitives until its cache files (``simulation_kernel.*.nbi``/``.nbc`` in
-``__pycache__``) are deleted.
+(:func:`warm_up`). Numba checks a cached function against its own file only, so a loop
+cached from this file would keep old primitives after a change of
+:mod:`auvctl.simulation_primitives` alone. :data:`PRIMITIVES_SHA256` ties the two: it is
+the hash of the primitives' source, a test fails until it is updated, and updating it
+changes this file, which makes Numba compile the loop again.
 
 Data layout
 -----------
@@ -54,7 +55,13 @@ from .simulation_primitives import (
     vehicle_rhs,
 )
 
+#: SHA-256 of the source of :mod:`auvctl.simulation_primitives` (UTF-8, ``\n`` line ends),
+#: which the loop below compiles in (see the module docstring);
+#: ``tests/test_simulation_kernel.py`` says when it no longer matches.
+PRIMITIVES_SHA256 = "44a3aa87f3ffc3578f2b0fe6cce7d19aebf346b43d634e3c9bd73069fc8ec1bb"
+
 __all__ = [
+    "PRIMITIVES_SHA256",
     "advance_piece",
     "advance_interval",
     "run_intervals",

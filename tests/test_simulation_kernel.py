@@ -402,3 +402,18 @@ def test_rotor_speeds_of_many_rotors_equal_the_closed_form():
     out = np.empty(m)
     prims.rotor_speeds(n0, V, 0.1, a, b, c, out)
     assert_allclose(out, rotor_speed_zoh(n0, V, [0.1], a, b, c)[:, 0], rtol=RTOL, atol=ATOL)
+
+
+def test_the_kernel_records_the_primitives_it_compiles_in():
+    # Numba checks a cached function against its own file only: this hash in the kernel's
+    # file makes every change of the primitives a change of the kernel too (recompiled)
+    import hashlib
+    from pathlib import Path
+
+    from auvctl import simulation_kernel, simulation_primitives
+
+    text = Path(simulation_primitives.__file__).read_text(encoding="utf-8")
+    digest = hashlib.sha256(text.replace("\r\n", "\n").encode("utf-8")).hexdigest()
+    assert simulation_kernel.PRIMITIVES_SHA256 == digest, (
+        "auvctl/simulation_primitives.py changed: set PRIMITIVES_SHA256 in "
+        f"auvctl/simulation_kernel.py to {digest!r} (so that Numba recompiles the loop)")
