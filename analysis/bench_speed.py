@@ -250,9 +250,9 @@ def main() -> None:
     ap.add_argument("--report-full-baseline", action="store_true",
                     help="the full report of the baseline too (it took about 7 minutes)")
     ap.add_argument("--no-write", action="store_true", help="print only")
-    ap.add_argument("--baseline-record", type=Path,
-                    help="a baseline measured earlier (the 'trees' entry of a speed.json, or "
-                         "one record), instead of --baseline")
+    ap.add_argument("--baseline-record", type=Path, action="append", default=[],
+                    help="a record measured earlier (one 'trees' entry of a speed.json), "
+                         "shown beside; repeatable, instead of --baseline")
     ap.add_argument("--rst-only", action="store_true",
                     help="only rewrite speed.rst from an existing speed.json")
     args = ap.parse_args()
@@ -269,8 +269,8 @@ def main() -> None:
         base = measure(args.baseline.resolve(), args, baseline=True)
         base["label"] = "before (baseline checkout)"
         record["trees"].append(base)
-    elif args.baseline_record is not None:
-        record["trees"].append(json.loads(args.baseline_record.read_text()))
+    else:
+        record["trees"] += [json.loads(p.read_text()) for p in args.baseline_record]
     new = measure(ROOT, args)
     new["label"] = "now (this tree)"
     record["trees"].append(new)
