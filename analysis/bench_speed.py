@@ -233,10 +233,12 @@ def _rst(record: dict) -> list[str]:
                                       else "not run" for t in trees])
             row(f"{text}, peak memory [MB]", [f"{t[key]['peak_rss_MB']:.0f}" if key in t
                                               else "not run" for t in trees])
-    for t in trees:
-        if "measured" in t:  # a record measured earlier (--baseline-record)
-            lines += ["", f"The column \"{t['label']} ({t['commit']})\" was measured earlier, "
-                      f"{t['measured']}; the other in this run."]
+    earlier = [t for t in trees if "measured" in t]  # records given by --baseline-record
+    for t in earlier:
+        lines += ["", f"The column \"{t['label']} ({t['commit']})\" was measured earlier, "
+                  f"{t['measured']}."]
+    if earlier:
+        lines += ["", "The last column was measured in this run."]
     return lines
 
 
