@@ -1,5 +1,5 @@
 """Numerical rank, range and left null space (auvctl._linalg) and pole quantities
-(auvctl.linear.vehicle.modes)."""
+(auvctl.linear.vehicle_modes.modes)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from auvctl._linalg import RANK_RTOL, range_and_left_null
-from auvctl.linear.vehicle import modes
+from auvctl.linear.vehicle_modes import modes
 
 
 def test_range_and_left_null_of_a_rank_two_matrix():

@@ -27,7 +27,8 @@ from auvctl.linear.loop import (
     margins_from_response,
     siso_response,
 )
-from auvctl.linear.vehicle import cruise_point, restoring_modes_table
+from auvctl.linear.vehicle import cruise_point
+from auvctl.linear.vehicle_modes import restoring_modes_table
 
 TAU0 = 0.1 * 0.072 / 0.362**2  # thruster lag at rest [s]
 K_V, K_RHO = 1000.0, 0.5

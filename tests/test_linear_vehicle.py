@@ -18,12 +18,14 @@ from auvctl.linear.vehicle import (
     cruise_point,
     hover_point,
     linearize_vehicle,
+    operating_point,
+    vehicle_step_comparison,
+)
+from auvctl.linear.vehicle_modes import (
     modes_table,
     munk_critical_speed,
-    operating_point,
     per_dof_table,
     restoring_modes_table,
-    vehicle_step_comparison,
 )
 
 W = 390 * 9.8  # weight = buoyancy [N]

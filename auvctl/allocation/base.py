@@ -44,25 +44,13 @@ from ..exceptions import AllocationError, InputError
 from ..health import ThrusterHealth
 from ..params import Vehicle
 from ..vehicle import configuration_matrix
-from .result import STATUSES, AllocationResult, BatchAllocationResult, Status
-from .setup import MET_TOL, NEGLIGIBLE_BOUND, RANGE_TOL, AllocationSetup
 
-__all__ = [
-    "Allocator",
-    "WEIGHT_RANGE",
-    "check_tau",
-    "checked_tau",
-    "check_taus",
-    # defined in .result and .setup, kept here for the import paths of earlier versions
-    "AllocationResult",
-    "BatchAllocationResult",
-    "AllocationSetup",
-    "STATUSES",
-    "MET_TOL",
-    "RANGE_TOL",
-    "NEGLIGIBLE_BOUND",
-    "Status",
-]
+# The results and the per-health set-up have their own modules; importing them from here,
+# as earlier versions did, still works.
+from .result import STATUSES, AllocationResult, BatchAllocationResult, Status  # noqa: F401
+from .setup import MET_TOL, NEGLIGIBLE_BOUND, RANGE_TOL, AllocationSetup  # noqa: F401
+
+__all__ = ["Allocator", "WEIGHT_RANGE", "check_tau", "checked_tau", "check_taus"]
 
 #: Range of a thrust or DOF weight [-]. Weights are relative, so only their ratios
 #: matter; nine orders of magnitude either side of 1 give any priority, while squares of

@@ -280,13 +280,8 @@ def _op_json(op) -> dict:
 def _vehicle(vehicle, args):
     import numpy as np
 
-    from ..linear.vehicle import (
-        linearize_vehicle,
-        modes_table,
-        per_dof_table,
-        restoring_modes_table,
-        vehicle_step_comparison,
-    )
+    from ..linear.vehicle import linearize_vehicle, vehicle_step_comparison
+    from ..linear.vehicle_modes import modes_table, per_dof_table, restoring_modes_table
     from ..plotting.linear import bode_magnitude_phase_plot, pole_map_plot, step_panels_plot
     from ..tables import Table
     from ..vehicle import VehicleModel

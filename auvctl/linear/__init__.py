@@ -3,7 +3,9 @@
 - :mod:`auvctl.linear.thruster`: the DC-motor + propeller model linearised about an
   operating voltage (V -> n, V -> T), time constants three ways.
 - :mod:`auvctl.linear.vehicle`: the 12-state vehicle linearised about hover or a cruise
-  velocity, per-DOF models, roll and pitch restoring modes.
+  velocity, checked against an analytic Jacobian and nonlinear steps;
+  :mod:`auvctl.linear.vehicle_modes`: its modes, per-DOF models, roll and pitch restoring
+  modes.
 - :mod:`auvctl.linear.loop`: thrusters -> allocation -> vehicle -> the paper's controller,
   closed; poles, margins, sampling and fault configurations, controllability.
 """

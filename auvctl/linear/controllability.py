@@ -28,7 +28,8 @@ from ..health import ThrusterHealth
 from ..params import Vehicle
 from ..tables import Table
 from ..vehicle import VehicleModel
-from .vehicle import DOF_LABELS, VehicleOperatingPoint, clean_pole, hover_point, linearize_vehicle
+from .vehicle import DOF_LABELS, VehicleOperatingPoint, hover_point, linearize_vehicle
+from .vehicle_modes import clean_pole
 
 __all__ = [
     "controllable_subspace",

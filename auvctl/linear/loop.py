@@ -55,13 +55,10 @@ from .vehicle import (
     STATE_NAMES,
     STATE_UNITS,
     VehicleOperatingPoint,
-    clean_pole,
-    dominant_dofs,
     hover_point,
     linearize_vehicle,
-    match_poles,
-    modes,
 )
+from .vehicle_modes import clean_pole, dominant_dofs, match_poles, modes
 
 __all__ = [
     "LoopModel",

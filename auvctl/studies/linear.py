@@ -48,11 +48,13 @@ from ..linear.vehicle import (
     cruise_point,
     hover_point,
     linearize_vehicle,
+    vehicle_step_comparison,
+)
+from ..linear.vehicle_modes import (
     modes_table,
     munk_critical_speed,
     per_dof_table,
     restoring_modes_table,
-    vehicle_step_comparison,
 )
 from ..params import load_vehicle
 from ..plotting._style import save_figure

@@ -37,10 +37,9 @@ from auvctl.linear.vehicle import (
     cruise_point,
     hover_point,
     linearize_vehicle,
-    modes_table,
-    restoring_modes_table,
     vehicle_step_comparison,
 )
+from auvctl.linear.vehicle_modes import modes_table, restoring_modes_table
 from auvctl.plotting.linear import (
     curves_plot,
     margin_sweep_plot,
