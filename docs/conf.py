@@ -41,6 +41,12 @@ html_static_path: list[str] = []
 
 autosummary_generate = True
 autodoc_default_options = {"members": True, "undoc-members": False}
+# Annotations naming a class imported only for type checking (a cycle at run time) are
+# strings; these say which documented class they mean.
+autodoc_type_aliases = {
+    "Allocator": "auvctl.allocation.base.Allocator",
+    "AllocationSetup": "auvctl.allocation.setup.AllocationSetup",
+}
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 

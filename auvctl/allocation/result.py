@@ -82,7 +82,7 @@ class AllocationResult:
     solver_status : str
         Raw status of the underlying solver, where there is one (cvxpy's
         ``problem.status``, DAQP's exit flag); ``""`` for closed forms.
-    setup : AllocationSetup
+    setup : ~auvctl.allocation.setup.AllocationSetup
         The health-state data the allocation used (bounds, rank, ...).
     """
 
@@ -208,7 +208,7 @@ class BatchAllocationResult:
         Name of the allocator.
     solver_status : list of str
         Raw solver status per demand.
-    setup : AllocationSetup
+    setup : ~auvctl.allocation.setup.AllocationSetup
         The health-state data used.
     """
 

@@ -47,7 +47,7 @@ class AllocationSetup:
 
     Parameters
     ----------
-    allocator : Allocator
+    allocator : ~auvctl.allocation.base.Allocator
         The allocator (for its vehicle, ``B`` and thruster names).
     health : ThrusterHealth
         The health state.
