@@ -80,7 +80,10 @@ from .health import ThrusterHealth
 from .params import Vehicle
 from .results import FaultRecord, SimulationResult
 from .simulation_loops import Plant, Run, check_state, loop_compiled, loop_reference, six_floats
-from .simulation_options import (
+
+# The options have their own module; importing them from here, as earlier versions did,
+# still works.
+from .simulation_options import (  # noqa: F401
     DEFAULT_CONTROL_RATE,
     DEFAULT_MAX_STEPS,
     INTEGRATORS,
@@ -91,15 +94,7 @@ from .simulation_options import (
 from .thruster import per_thruster, thrust_bounds
 from .vehicle import VehicleModel
 
-__all__ = [
-    "SimulationOptions",
-    "simulate",
-    "INTEGRATORS",
-    "DEFAULT_CONTROL_RATE",
-    "DEFAULT_MAX_STEPS",
-    "MAX_RK4_STEP",
-    "check_run_size",
-]
+__all__ = ["simulate"]
 
 
 

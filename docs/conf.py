@@ -43,9 +43,15 @@ autosummary_generate = True
 autodoc_default_options = {"members": True, "undoc-members": False}
 # Annotations naming a class imported only for type checking (a cycle at run time) are
 # strings; these say which documented class they mean.
+# A re-exported class is documented twice (auvctl.allocation.Allocator and
+# auvctl.allocation.base.Allocator are one object), so a short name in an annotation-only
+# dataclass field can find both pages; Sphinx then links the first, which is right, but
+# warns ("more than one target found"). Those warnings, and only those, are off.
+suppress_warnings = ["ref.python"]
 autodoc_type_aliases = {
     "Allocator": "auvctl.allocation.base.Allocator",
     "AllocationSetup": "auvctl.allocation.setup.AllocationSetup",
+    "SimulationOptions": "auvctl.simulation_options.SimulationOptions",
 }
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False

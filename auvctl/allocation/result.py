@@ -32,13 +32,12 @@ Statuses (:data:`STATUSES`), in the order they are decided:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
-if TYPE_CHECKING:
-    from .setup import AllocationSetup
+from .setup import AllocationSetup
 
 __all__ = ["AllocationResult", "BatchAllocationResult", "STATUSES", "Status"]
 
@@ -82,7 +81,7 @@ class AllocationResult:
     solver_status : str
         Raw status of the underlying solver, where there is one (cvxpy's
         ``problem.status``, DAQP's exit flag); ``""`` for closed forms.
-    setup : ~auvctl.allocation.setup.AllocationSetup
+    setup : AllocationSetup
         The health-state data the allocation used (bounds, rank, ...).
     """
 
@@ -208,7 +207,7 @@ class BatchAllocationResult:
         Name of the allocator.
     solver_status : list of str
         Raw solver status per demand.
-    setup : ~auvctl.allocation.setup.AllocationSetup
+    setup : AllocationSetup
         The health-state data used.
     """
 

@@ -47,7 +47,7 @@ class AllocationSetup:
 
     Parameters
     ----------
-    allocator : ~auvctl.allocation.base.Allocator
+    allocator : Allocator
         The allocator (for its vehicle, ``B`` and thruster names).
     health : ThrusterHealth
         The health state.
