@@ -93,14 +93,47 @@ def cost_accuracy_plot(comparisons: dict[str, MethodComparison], fig: Figure | N
                 colour = plt.get_cmap("tab20")(ALLOCATOR_NAMES.index(m) % 20)
                 ax.scatter(us, met, color=colour, s=40, edgecolor="k", linewidth=0.4, zorder=3)
                 pts.append((met, us, m, ang))
-            # Labels staggered by rank so that methods with equal scores stay readable.
-            for k, (met, us, m, ang) in enumerate(sorted(pts)):
-                ax.annotate(f"{m} ({ang:.0f} deg)", (us, met), fontsize=7,
-                            xytext=(6, -9 + 9 * (k % 3)), textcoords="offset points")
+            # Methods with the same met share sit on one line (every sample met, or the
+            # pseudo-inverse family on the same misses): their labels go in a stack, in
+            # order of cost, above the 100 % line or below a lower one, each with a thin
+            # line to its marker. A method alone on its line is labelled beside it.
+            rows: list[list[tuple[float, float, str, float]]] = []
+            for p in sorted(pts):
+                if rows and p[0] - rows[-1][0][0] < 1.0:
+                    rows[-1].append(p)
+                else:
+                    rows.append([p])
+            ax.set_xscale("log")
+            lo, hi = np.log10(ax.get_xlim())
+
+            def align(us: float, lo: float = lo, hi: float = hi) -> str:  # inside the panel
+                f = (np.log10(us) - lo) / (hi - lo)
+                return "left" if f < 0.2 else "right" if f > 0.8 else "center"
+
+            n_top = 0
+            for row in rows:
+                row.sort(key=lambda p: p[1])
+                up = row[0][0] >= 99.5
+                n_top = len(row) if up else n_top
+                for k, (met, us, m, ang) in enumerate(row):
+                    text = f"{m} ({ang:.0f} deg)"
+                    if len(row) == 1 and not up:
+                        ax.annotate(text, (us, met), fontsize=7, xytext=(6, -3),
+                                    textcoords="offset points")
+                        continue
+                    y = 106 + 6 * k if up else met - 8 - 6 * k
+                    ax.annotate(text, (us, met), xytext=(us, y), textcoords="data",
+                                fontsize=7, ha=align(us), va="bottom" if up else "top",
+                                bbox={"fc": "white", "ec": "none", "pad": 0.4},
+                                arrowprops={"arrowstyle": "-", "lw": 0.5, "color": "0.55",
+                                            "shrinkA": 0, "shrinkB": 3})
+            top = [None] * n_top
             ax.set_xscale("log")
             ax.set_xlabel("time per call [us] (log scale)")
             ax.set_ylabel("demands met exactly [% of attainable set]")
-            ax.set_ylim(-5, 108)
+            ax.set_ylim(-5, 112 + 6 * len(top))
+            ax.set_yticks(range(0, 101, 20))
+            ax.axhline(100, color="0.8", lw=0.6, zorder=1)
             ax.set_title(f"{vehicle}: mean over {len(healths)} health states", fontsize=10)
         fig.suptitle("Cost against accuracy; in brackets the mean direction error outside "
                      "the set", fontsize=10)
