@@ -46,7 +46,7 @@ caption .note { display: block; font-weight: normal; font-size: 0.85rem; color: 
 td, th { border: 1px solid #ccc; padding: 0.25rem 0.5rem; text-align: right;
          vertical-align: top; }
 th { overflow-wrap: break-word; }
-td:first-child, th:first-child { text-align: left; }
+td:first-child, th:first-child, td.text, th.text { text-align: left; }
 .table-wrap { max-width: 100%; overflow-x: auto; }
 .table-wrap.wide table { font-size: 0.75rem; }
 table.comparisons { width: 100%; }

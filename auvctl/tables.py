@@ -475,6 +475,9 @@ class Table:
         """The table as an HTML ``<table>``; the caption and notes go in its ``<caption>``,
         each note in a ``<span class="note">``.
 
+        The cells and header of a column that holds text (not only numbers and blanks) have
+        ``class="text"``, so that a style sheet can align numbers right and text left.
+
         Parameters
         ----------
         digits : int, default 4
@@ -484,9 +487,14 @@ class Table:
         -------
         str
         """
-        head = "".join(f"<th>{html.escape(c)}</th>" for c in self.columns)
+        text = [' class="text"' if self.rows and not all(
+            _is_numeric(r[j]) or r[j] is None for r in self.rows) else ""
+            for j in range(len(self.columns))]
+        head = "".join(f"<th{a}>{html.escape(c)}</th>"
+                       for a, c in zip(text, self.columns, strict=True))
         body = "".join(
-            "<tr>" + "".join(f"<td>{html.escape(format_value(c, digits))}</td>" for c in r)
+            "<tr>" + "".join(f"<td{a}>{html.escape(format_value(c, digits))}</td>"
+                             for a, c in zip(text, r, strict=True))
             + "</tr>" for r in self.rows
         )
         cap = ""

@@ -87,6 +87,9 @@ def test_markdown_and_html_show_caption_and_notes():
     assert "<caption>Poles &amp; &lt;modes&gt;" in page
     assert '<span class="note">tau = -1/Re(pole); inf for an integrator.</span>' in page
     assert "<td>—</td>" in page and "<th>pole_1_s</th>" in page
+    # text columns are marked for left alignment, numeric ones (blanks allowed) are not
+    assert '<th class="text">dof</th>' in page and '<td class="text">roll</td>' in page
+    assert "<th>tau_s</th>" in page
     rst = t.to_rst()
     assert rst.startswith(".. list-table:: Poles & <modes>\n   :header-rows: 1")
     assert "   * - -0.5 + 2j\n     - inf" in rst
