@@ -48,9 +48,9 @@ def test_vehicle_json_poles_are_pairs(tmp_path, capsys):
 def test_vehicle_cruise_with_heading(tmp_path, capsys):
     d = _json(capsys, "linearize", "vehicle", "--operating-point", "u=0.2,psi_deg=30",
               "--out", str(tmp_path), "--json")
-    assert d["operating_point"]["eta"][5] == pytest.approx(np.radians(30))
+    assert d["operating_point"]["eta_m_rad"][5] == pytest.approx(np.radians(30))
     # X = 20 u + 30 u^2 = 5.2 N at 0.2 m/s.
-    assert d["operating_point"]["tau"][0] == pytest.approx(5.2)
+    assert d["operating_point"]["tau_N_Nm"][0] == pytest.approx(5.2)
 
 
 def test_loop_json_with_faults(tmp_path, capsys):

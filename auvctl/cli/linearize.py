@@ -273,7 +273,7 @@ def _thruster(vehicle, args):
 
 
 def _op_json(op) -> dict:
-    return {"name": op.name, "eta": op.eta, "nu": op.nu, "tau": op.tau,
+    return {"name": op.name, "eta_m_rad": op.eta, "nu_m_s_rad_s": op.nu, "tau_N_Nm": op.tau,
             "realisable": op.realisable}
 
 
@@ -319,7 +319,7 @@ def _vehicle(vehicle, args):
                                        title=f"Open-loop poles about {op.name}").figure,
     }
     return tables, figures, {"operating_point": _op_json(op),
-                             "jacobian_mismatch": lin.jacobian_mismatch()}, {"vehicle": lin.sys}
+                             "jacobian_mismatch_relative": lin.jacobian_mismatch()}, {"vehicle": lin.sys}
 
 
 def _loop(vehicle, args, scenario=None):
