@@ -186,8 +186,9 @@ class Scenario:
         control_period = 1.0 / self.options.control_rate
         if "period" in ALLOCATORS[self.allocator].accepted():
             given = options.setdefault("period", control_period)
-            if not (isinstance(given, int | float) and not isinstance(given, bool)
-                    and abs(given - control_period) <= 1e-9 * control_period):
+            # a period that is not a number is the allocator's to refuse, with its message
+            if (isinstance(given, int | float) and not isinstance(given, bool)
+                    and not abs(given - control_period) <= 1e-9 * control_period):
                 raise ParameterError(
                     f"{where}: period = {given!r} s differs from the control period "
                     f"1 / simulation.control_rate = {control_period:g} s; the rate limits "

@@ -89,8 +89,10 @@ def test_unreachable_previous_thrust_is_a_reported_fallback():
 
 
 def test_bad_rate_limit_input():
-    with pytest.raises(InputError, match="period"):
-        make_allocator("sls-rate", PAPER, period=0.0)
+    for bad in (0.0, -0.1, float("nan"), "0.1", True, None):
+        with pytest.raises(InputError, match=r"period \[s\]: expected a positive control"):
+            make_allocator("sls-rate", PAPER, period=bad)
+    assert make_allocator("sls-rate", PAPER, period=np.int64(1)).period == 1.0
     alloc = make_allocator("dynamic", PAPER)
     with pytest.raises(InputError, match="previous thrust .* within the healthy bounds"):
         alloc.reset(np.full(6, 100.0))

@@ -56,8 +56,9 @@ __all__ = ["Allocator", "WEIGHT_RANGE", "check_tau", "checked_tau", "check_taus"
 #: matter; nine orders of magnitude either side of 1 give any priority, while squares of
 #: larger ratios overflow the QP's matrices or drown the other terms in round-off.
 WEIGHT_RANGE: tuple[float, float] = (1e-9, 1e9)
-#: Above this demand magnitude [N, N m] the solve runs with floating-point overflow
-#: silenced and its thrusts are checked; 1e150 keeps every square below the float range.
+#: Above this demand size ``sum_j |tau_j|`` [N, N m] (which bounds every component) the
+#: solve runs with floating-point overflow silenced and its thrusts are checked; 1e150 keeps
+#: every square below the float range.
 _TAU_SAFE = 1e150
 
 

@@ -36,6 +36,9 @@ sample); Fossen 2021, section 11.2.4; Rauber et al., Eq. 11 (the rotor model).
 
 from __future__ import annotations
 
+import math
+import numbers
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -125,7 +128,8 @@ class RateLimitedAllocator(SequentialLSAllocator):
                  weights: ArrayLike | None = None, dof_weights: ArrayLike | None = None
                  ) -> None:
         super().__init__(vehicle, weights=weights, dof_weights=dof_weights)
-        if not (np.isfinite(period) and period > 0):
+        if (not isinstance(period, numbers.Real) or isinstance(period, bool | np.bool_)
+                or not (math.isfinite(period) and period > 0)):
             raise InputError(f"period [s]: expected a positive control period, got {period!r}")
         self.period = float(period)
         self.rate_limited = True

@@ -318,8 +318,9 @@ def _vehicle(vehicle, args):
         "vehicle_poles": pole_map_plot({op.name: lin.poles()},
                                        title=f"Open-loop poles about {op.name}").figure,
     }
-    return tables, figures, {"operating_point": _op_json(op),
-                             "jacobian_mismatch_relative": lin.jacobian_mismatch()}, {"vehicle": lin.sys}
+    summary = {"operating_point": _op_json(op),
+               "jacobian_mismatch_relative": lin.jacobian_mismatch()}
+    return tables, figures, summary, {"vehicle": lin.sys}
 
 
 def _loop(vehicle, args, scenario=None):

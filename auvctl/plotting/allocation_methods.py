@@ -110,11 +110,10 @@ def cost_accuracy_plot(comparisons: dict[str, MethodComparison], fig: Figure | N
                 f = (np.log10(us) - lo) / (hi - lo)
                 return "left" if f < 0.2 else "right" if f > 0.8 else "center"
 
-            n_top = 0
+            n_top = sum(len(row) for row in rows if row[0][0] >= 99.5)
             for row in rows:
                 row.sort(key=lambda p: p[1])
                 up = row[0][0] >= 99.5
-                n_top = len(row) if up else n_top
                 for k, (met, us, m, ang) in enumerate(row):
                     text = f"{m} ({ang:.0f} deg)"
                     if len(row) == 1 and not up:
@@ -127,11 +126,9 @@ def cost_accuracy_plot(comparisons: dict[str, MethodComparison], fig: Figure | N
                                 bbox={"fc": "white", "ec": "none", "pad": 0.4},
                                 arrowprops={"arrowstyle": "-", "lw": 0.5, "color": "0.55",
                                             "shrinkA": 0, "shrinkB": 3})
-            top = [None] * n_top
-            ax.set_xscale("log")
             ax.set_xlabel("time per call [us] (log scale)")
             ax.set_ylabel("demands met exactly [% of attainable set]")
-            ax.set_ylim(-5, 112 + 6 * len(top))
+            ax.set_ylim(-5, 112 + 6 * n_top)
             ax.set_yticks(range(0, 101, 20))
             ax.axhline(100, color="0.8", lw=0.6, zorder=1)
             ax.set_title(f"{vehicle}: mean over {len(healths)} health states", fontsize=10)
