@@ -8,9 +8,12 @@ W = B = 390 * 9.8 N; Xu = -20, Yv = Zw = -200, Kp = -10, Mq = Nr = -200; Xuu = -
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
+from scipy.integrate import solve_ivp
 
 from auvctl.exceptions import InputError, SingularityError
 from auvctl.linear.vehicle import (
@@ -204,9 +207,21 @@ def test_a_speed_whose_force_overflows_is_refused(paper_vehicle):
         operating_point(paper_vehicle, np.zeros(6), [1e200, 0, 0, 0, 0, 0])
 
 
-def test_a_step_that_flips_the_vehicle_says_so(paper_vehicle):
-    # at 1e5 m/s the Munk moment turns the vehicle over within seconds: the Euler-angle
-    # model reaches pitch +-90 deg, and the comparison explains why it cannot go on
+def test_a_step_that_flips_the_vehicle_says_so(paper_vehicle, paper_model):
+    # at 1e5 m/s the Munk moment turns the vehicle over within a millisecond: the
+    # Euler-angle model reaches pitch +-90 deg, and the comparison explains why it cannot go on
     op = operating_point(paper_vehicle, np.zeros(6), [1e5, 0, 0, 0, 0, 0])
-    with pytest.raises(SingularityError, match=r"X step pitched to \+-90 deg within 10 s"):
+    with pytest.raises(SingularityError, match=r"X step pitched to \+-90 deg within 10 s") as exc:
         vehicle_step_comparison(paper_vehicle, op, 0, 0.1, 10.0, 101)
+    t_cross = float(re.search(r"crossed \+-90 deg at t = (\S+) s", str(exc.value)).group(1))
+    assert 0.0 < t_cross < 10.0
+    # The crossing it reports, checked without the event: the same integration (no event,
+    # same tolerances) has |theta| below 90 deg at 0.99 t_cross and above it at 1.01 t_cross.
+    # theta turns through about 90 deg in t_cross, so 1 % of t_cross is about 1 deg away from
+    # the crossing, far more than the integration error at rtol 1e-10.
+    tau1 = op.tau + 0.1 * np.eye(6)[0]
+    sol = solve_ivp(lambda _t, x: paper_model.rhs(_t, x, tau1), (0.0, 1.01 * t_cross), op.x,
+                    t_eval=[0.99 * t_cross, 1.01 * t_cross], rtol=1e-10, atol=1e-13,
+                    method="DOP853")
+    assert sol.success
+    assert np.cos(sol.y[4, 0]) > 0 > np.cos(sol.y[4, 1])

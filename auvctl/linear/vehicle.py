@@ -558,6 +558,12 @@ def vehicle_step_comparison(
     -------
     StepComparison
         Outputs ``u, v, w, p, q, r, phi, theta`` (deviations).
+
+    Raises
+    ------
+    SingularityError
+        If the nonlinear vehicle pitches through +-90 deg within ``duration`` (where the
+        Euler-angle model has no solution, and the motion is far from a step response).
     """
     if not 0 <= int(dof) < 6:
         raise InputError(f"dof: expected an index 0..5 (X, Y, Z, K, M, N), got {dof!r}")
@@ -568,14 +574,25 @@ def vehicle_step_comparison(
     tau1[dof] += step
     what = (f"{op.name}: the nonlinear vehicle under a {step:g} {'N' if dof < 3 else 'N m'} "
             f"{'XYZKMN'[dof]} step")
+    flipped = (f"{what} pitched to +-90 deg within {float(duration):g} s: the motion is far "
+               "from a stable one here, so there is no step response to compare with the "
+               "linear model's")
+
+    # Pitch through +-90 deg, where the Euler-angle model is singular, stops the integration
+    # (a terminal event on cos(theta) = 0): the right-hand side raises only when a step
+    # lands within PITCH_SINGULARITY_TOL of it, and a tumbling vehicle can step over it.
+    def pitch_at_90(_t, x):
+        return math.cos(x[4])
+
+    pitch_at_90.terminal = True
     try:
         sol = solve_ivp(lambda _t, x: model.rhs(_t, x, tau1), (0.0, t[-1]), op.x, t_eval=t,
-                        rtol=1e-10, atol=1e-13, method="DOP853")
+                        rtol=1e-10, atol=1e-13, method="DOP853", events=pitch_at_90)
     except SingularityError as exc:
-        raise SingularityError(
-            f"{what} pitched to +-90 deg within {float(duration):g} s: the motion is far "
-            "from a stable one here, so there is no step response to compare with the "
-            f"linear model's ({exc})") from exc
+        raise SingularityError(f"{flipped} ({exc})") from exc
+    if sol.status == 1:
+        raise SingularityError(f"{flipped} (theta crossed +-90 deg at t = "
+                               f"{sol.t_events[0][0]:.6g} s)")
     if not sol.success:
         raise SimulationError(f"{what}: the integration failed ({sol.message})")
     x_op = op.x[None, :] + np.outer(t, model.rhs(0.0, op.x, op.tau))  # operating trajectory
