@@ -14,6 +14,11 @@ CONSTRAINTS ?= constraints.txt
 # cores at a load average of 12); the tests that start servers or clusters set their own,
 # shorter timeouts.
 export PYTEST_TIMEOUT ?= 1200
+# pytest-xdist (test extra): one worker process per core, each test file on one worker (its
+# module fixtures, such as the report's all-studies build, are then built once). JOBS=1
+# runs the suite in this process instead.
+JOBS ?= auto
+PYTEST  = $(BIN)/python -m pytest $(if $(filter 1,$(JOBS)),,-n $(JOBS) --dist loadfile)
 LATEST  ?= .venv-latest
 
 # The second configuration of the suite: what differs between machines without changing
@@ -57,16 +62,16 @@ quick: $(RUNTIME)
 
 ## test: the whole test suite
 test: $(DEV)
-	$(BIN)/python -m pytest
+	$(PYTEST)
 
 ## test-second: the whole suite again in the second configuration (SECOND_ENV above)
 test-second: $(DEV)
 	rm -rf $(VENV)/numba-cache-second
-	env $(SECOND_ENV) $(BIN)/python -m pytest
+	env $(SECOND_ENV) $(PYTEST)
 
 ## test-plain: the physics, kernel, simulation and reference tests with Numba's JIT off
 test-plain: $(DEV)
-	env NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest $(PLAIN_TESTS)
+	env NUMBA_DISABLE_JIT=1 $(PYTEST) $(PLAIN_TESTS)
 
 ## test-latest: the suite on the newest versions pip finds, in a separate $(LATEST)
 test-latest:
@@ -77,7 +82,8 @@ test-latest:
 		-e '.[test,docs]'
 	$(LATEST)/bin/python -m pip freeze --exclude-editable > $(LATEST)/versions.txt
 	# Its own Numba cache: the versions differ from .venv's.
-	env NUMBA_CACHE_DIR=$(abspath $(LATEST))/numba-cache $(LATEST)/bin/python -m pytest
+	env NUMBA_CACHE_DIR=$(abspath $(LATEST))/numba-cache $(LATEST)/bin/python -m pytest \
+		$(if $(filter 1,$(JOBS)),,-n $(JOBS) --dist loadfile)
 
 ## docs: the Sphinx documentation in docs/_build/html (warnings are errors; examples re-run)
 docs: $(DEV)
