@@ -10,9 +10,9 @@ RUNTIME := $(VENV)/.runtime-stamp
 DEV     := $(VENV)/.dev-stamp
 CONSTRAINTS ?= constraints.txt
 # pytest-timeout (test extra): a test, fixtures included, still running after 20 min is hung,
-# not slow (the slowest, a stiff vehicle step in test_linear_vehicle.py, took 579 s on 2
-# cores at a load average of 12); the tests that start servers or clusters set their own,
-# shorter timeouts.
+# not slow (the slowest, the report's all-studies fixture in test_report.py, took 631 s on 2
+# cores at a load average of 12-17); the tests that start servers or clusters set their
+# own, shorter timeouts.
 export PYTEST_TIMEOUT ?= 1200
 # pytest-xdist (test extra): one worker process per core, each test file on one worker (its
 # module fixtures, such as the report's all-studies build, are then built once). JOBS=1

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import math
 from typing import Any
 
@@ -150,9 +151,20 @@ def test_every_scenario_mutation_loads_or_fails_cleanly():
     assert loaded > 0
 
 
-def test_every_campaign_mutation_loads_or_fails_cleanly():
+def test_every_campaign_mutation_loads_or_fails_cleanly(monkeypatch):
+    import auvctl.campaign.spec
+    import auvctl.scenario
     from auvctl.campaign import parse_campaign
 
+    # A campaign parse builds every run's scenario, each reading its scenario and vehicle
+    # files again: most of the sweep's time. Only the campaign document is mutated here, so
+    # each file is read once (a failed read is not kept, and a scenario document is handed
+    # out as a copy: parse_scenario is then given exactly what it reads from the file).
+    read_once = functools.cache(read_toml)
+    monkeypatch.setattr(auvctl.campaign.spec, "read_toml",
+                        lambda path: copy.deepcopy(read_once(path)))
+    monkeypatch.setattr(auvctl.scenario, "load_vehicle",
+                        functools.cache(auvctl.scenario.load_vehicle))  # frozen results
     # A campaign parse validates every run (about 40 ms for 100 runs): half the values.
     loaded = _sweep(CAMPAIGNS, lambda d, s: parse_campaign(d, source_name=s),
                     [-1, 4.9, 1e300, "x", [], {}])
