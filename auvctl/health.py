@@ -158,9 +158,7 @@ class ThrusterHealth:
     @classmethod
     def healthy(cls, vehicle: Vehicle) -> ThrusterHealth:
         """Every thruster working: effectiveness 1 and ``V_limit = V_max`` of each thruster."""
-        m = vehicle.n_thrusters
-        V_max = per_thruster(vehicle.thruster_params.V_max, m)
-        return cls(np.ones(m), V_max)
+        return cls(np.ones(vehicle.n_thrusters), vehicle.V_max)
 
     @classmethod
     def from_failed(cls, vehicle: Vehicle,
@@ -355,8 +353,7 @@ class OracleHealthEstimator:
         if key not in self._cache:
             assert self._vehicle is not None
             health = ThrusterHealth.healthy(self._vehicle)
-            V_max = per_thruster(self._vehicle.thruster_params.V_max,
-                                 self._vehicle.n_thrusters)
+            V_max = self._vehicle.V_max
             for i in known:
                 f = self.schedule.faults[i]
                 e, V_limit = f.belief()

@@ -14,6 +14,7 @@ Frames and units: body ``x`` forward, ``y`` starboard, ``z`` down; SI units thro
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 from .config import TableReader, builtin_names, read_toml, resolve_file
 from .exceptions import ParameterError
 from .mass import added_mass_matrix, rigid_body_mass_matrix
-from .thruster import ThrusterParams
+from .thruster import ThrusterParams, per_thruster
 
 __all__ = [
     "Thruster",
@@ -140,6 +141,18 @@ class Vehicle:
     def thruster_names(self) -> tuple[str, ...]:
         """Thruster names in allocation order."""
         return tuple(t.name for t in self.thrusters)
+
+    @cached_property
+    def V_max(self) -> NDArray[np.float64]:
+        """Supply voltage limit of each thruster's drive, ``(m,)`` read-only [V].
+
+        The thruster model's ``V_max`` (``[thruster_model]`` or a thruster's own entry in
+        the file), one value per thruster: the one place it is read, so health states,
+        allocation, rate limits, detectors and results all take it from here.
+        """
+        V = np.array(per_thruster(self.thruster_params.V_max, self.n_thrusters))
+        V.setflags(write=False)
+        return V
 
     def thrust_bounds(self, V_limit: ArrayLike | None = None
                       ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

@@ -73,7 +73,7 @@ class ThrustRateLimits:
         p = vehicle.thruster_params
         m = vehicle.n_thrusters
         self.coefficients = rotor_coefficients(p, m)
-        self.V_cap = np.minimum(health.V_limit, per_thruster(p.V_max, m))
+        self.V_cap = np.minimum(health.V_limit, vehicle.V_max)
         self.e = np.where(health.working, health.effectiveness, 1.0)
         self.Tnn = per_thruster(p.Tnn, m)
         self.period = float(period)

@@ -95,9 +95,7 @@ class AllocationSetup:
         self.idx = np.flatnonzero(self.working)
         vehicle = problem.vehicle
         if vehicle is not None:
-            p = vehicle.thruster_params
-            V_max = per_thruster(p.V_max, m)
-            V_limit = np.minimum(health.V_limit, V_max)
+            V_limit = np.minimum(health.V_limit, vehicle.V_max)
             lo_nominal, hi_nominal = problem.bounds(V_limit)
         else:
             odd = np.flatnonzero((health.V_limit != 0.0) & (health.V_limit != 1.0))

@@ -460,7 +460,7 @@ class CurrentFaultDetector:
             estimated effectiveness of a damaged propeller (policy ``"estimate"``).
         """
         if isinstance(vehicle_or_V_max, Vehicle):
-            V_max = per_thruster(vehicle_or_V_max.thruster_params.V_max, self.m)
+            V_max = vehicle_or_V_max.V_max
         else:
             V_max = per_thruster(vehicle_or_V_max, self.m)
         e = np.ones(self.m)
