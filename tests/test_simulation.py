@@ -426,3 +426,42 @@ def test_figures_are_labelled_and_mark_the_faults(short_runs):
     fig3 = error_comparison_plot({"a": r, "b": short_runs[8]})
     assert fig3.axes[0].get_legend() is not None
     plt.close("all")
+
+
+def test_a_capped_vehicle_records_and_draws_the_bounds_the_allocator_used(tmp_path):
+    """The result's bounds are the allocator's (the file's caps, both sides), not the
+    symmetric thruster-model bound at V_max; the thrust figure draws both."""
+    import matplotlib.pyplot as plt
+
+    from auvctl.config import read_toml, resolve_file
+    from auvctl.params import parse_vehicle
+    from auvctl.plotting.simulation import thrust_plot
+
+    data = read_toml(resolve_file("vehicles", "paper-auv"))
+    for t in data["thrusters"]:
+        # Both caps below the model's +-79.2 N at 24 V (paper Table 1), so they bind.
+        t["thrust_min_N"], t["thrust_max_N"] = -20.0, 45.0
+    vehicle = parse_vehicle(data, "paper-auv-capped.toml")
+    r = simulate(vehicle, SHORT_PATH, make_allocator("pinv", vehicle), duration=12.0,
+                 faults=SHORT_FAULTS)
+    # Hand values: the caps themselves, exactly.
+    assert r.thrust_min.tolist() == [-20.0] * 6 and r.thrust_max.tolist() == [45.0] * 6
+    # The allocator kept every command within them (1e-9 N: round-off of the clip only),
+    # and this mission reaches both (else the test would not show the figure's bounds).
+    assert np.all(r.thrust_command >= -20.0 - 1e-9) and np.all(r.thrust_command <= 45.0 + 1e-9)
+    assert r.thrust_command.min() < -19.9 and r.thrust_command.max() > 44.9
+    r.save(tmp_path / "run")
+    back = SimulationResult.load(tmp_path / "run")
+    assert back.thrust_min.tolist() == [-20.0] * 6 and back.run_info() == r.run_info()
+    fig = thrust_plot(r)
+    panels = [a for a in fig.axes if a.get_visible()]
+    for a in panels:
+        dashed = sorted(float(ln.get_ydata()[0]) for ln in a.get_lines()
+                        if ln.get_linestyle() == "--" and ln.get_gid() != "fault")
+        assert dashed == [-20.0, 45.0]
+    plt.close("all")
+    # A result without a lower bound (an older file) reads it as the symmetric one.
+    old = dataclasses.replace(r, thrust_min=np.zeros(0))
+    assert old.thrust_min.tolist() == [-45.0] * 6
+    with pytest.raises(Exception, match="thrust_min <= 0 <= thrust_max"):
+        dataclasses.replace(r, thrust_min=np.full(6, 1.0))

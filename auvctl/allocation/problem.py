@@ -256,9 +256,12 @@ class AllocationProblem:
         V_limit : (m,) ndarray, optional
             Voltage limit of each drive [V], for a vehicle's problem (the thruster model
             at ``min(V_limit, V_max)``, narrowed by the file's caps). A raw problem has no
-            voltage: its bounds do not depend on it.
+            voltage: its bounds do not depend on it. At the vehicle's own ``V_max`` (a
+            healthy drive) they are :attr:`lower` and :attr:`upper`, computed once when the
+            problem was built, not again.
         """
-        if self.vehicle is None or V_limit is None:
+        if (self.vehicle is None or V_limit is None
+                or np.array_equal(V_limit, self.vehicle.V_max)):
             return self.lower, self.upper
         return self.vehicle.thrust_bounds(V_limit)
 

@@ -173,9 +173,10 @@ def thrust_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.
     """Each thruster's delivered force against time (paper Figs. 8 and 11).
 
     One panel per thruster, all on one thrust scale; the commanded thrust is drawn as a thin
-    black line over the (wide, coloured) delivered one, the bounds implied by the voltage
-    limit dashed grey, intervals where the allocator put the thruster at a bound shaded,
-    and fault times dotted. A failed thruster's panel is hatched from its fault on and its
+    black line over the (wide, coloured) delivered one, the allocator's healthy bounds (the
+    voltage limit's, within a capped thruster's ``thrust_min_N``/``thrust_max_N``: both
+    sides, so asymmetric where capped) dashed grey, intervals where the allocator put the
+    thruster at a bound shaded, and fault times dotted. A failed thruster's panel is hatched from its fault on and its
     title says so, so a fault stays visible where the thrust was already zero.
 
     Parameters
@@ -192,6 +193,8 @@ def thrust_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.
     names = result.thruster_names
     m = len(names)
     t_max = result.thrust_max if result.thrust_max.size else None
+    t_min = result.thrust_min if t_max is not None else None
+    symmetric = t_max is None or bool(np.array_equal(t_min, -t_max))
     with style():
         if fig is None:
             fig = plt.figure(figsize=(7.5, 1.2 + 1.9 * ((m + 1) // 2)), layout="constrained")
@@ -201,9 +204,10 @@ def thrust_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.
         lim = max(float(np.max(np.abs(result.thrust))) if result.thrust.size else 0.0,
                   float(np.max(np.abs(result.thrust_command))) if result.thrust.size else 0.0,
                   1.0)
-        near_bound = t_max is not None and lim >= 0.87 * float(np.min(t_max))
+        near_bound = (t_max is not None
+                      and lim >= 0.87 * float(np.min(np.minimum(t_max, -t_min))))
         if near_bound:  # show the bounds (otherwise the title gives them)
-            lim = float(np.max(t_max))
+            lim = float(max(np.max(t_max), np.max(-t_min)))
         for i, name in enumerate(names):
             ax = axes[i]
             color = THRUSTER_COLORS[i % len(THRUSTER_COLORS)]
@@ -227,9 +231,10 @@ def thrust_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.
                          fontsize=10, loc="left", color="black" if not own else "#D55E00")
             ax.set_ylabel(f"T{i + 1} thrust [N]" if name == f"T{i + 1}" else f"{name} [N]")
             if near_bound:
-                for sign in (1, -1):
-                    ax.axhline(sign * t_max[i], color="0.5", ls="--", lw=0.8,
-                               label="bound at V_max" if sign == 1 else None)
+                for k, bound in enumerate((t_max[i], t_min[i])):
+                    ax.axhline(bound, color="0.5", ls="--", lw=0.8,
+                               label=None if k else "bound at V_max" if symmetric
+                               else "bound (V_max within caps)")
             ax.set_ylim(-1.15 * lim, 1.15 * lim)
         for ax in axes[m:]:
             ax.set_visible(False)
@@ -244,8 +249,11 @@ def thrust_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.
                 labels.append(lab)
         fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 5),
                    fontsize=8)
-        outside = t_max is not None and np.max(np.abs(result.thrust)) < 0.87 * t_max[0]
-        bound = f"; bounds +-{t_max[0]:.1f} N outside the axes" if outside else ""
+        outside = (t_max is not None and np.max(result.thrust) < 0.87 * t_max[0]
+                   and np.min(result.thrust) > 0.87 * t_min[0])
+        bounds = (f"+-{t_max[0]:.1f} N" if t_min[0] == -t_max[0] else
+                  f"{t_min[0]:.1f} to {t_max[0]:.1f} N") if t_max is not None else ""
+        bound = f"; bounds {bounds} outside the axes" if outside else ""
         faults = ", ".join(_fault_label(f) for f in result.faults)
         fig.suptitle("Thruster forces: " + _title(result) + bound
                      + (f"\nfaults (dotted lines): {faults}" if faults else ""), fontsize=10)

@@ -86,7 +86,6 @@ from ..faults import FaultSchedule
 from ..guidance import Guidance, WaypointPath
 from ..health import HealthEstimator, OracleHealthEstimator, ThrusterHealth
 from ..params import Vehicle
-from ..thruster import per_thruster, thrust_bounds
 from ..vehicle import VehicleModel
 from .compiled import loop_compiled
 from .diagnostics import run_warnings
@@ -311,8 +310,8 @@ def simulate(
     result = SimulationResult(
         t=t_grid, eta_ref=eta_ref_all, allocation_status=statuses, **rec,
         vehicle=vehicle.name, thruster_names=tuple(names),
-        thrust_max=thrust_bounds(vehicle.thruster_params)[1],
-        V_max=np.array(per_thruster(vehicle.thruster_params.V_max, m)),
+        thrust_min=allocator.problem.lower, thrust_max=allocator.problem.upper,
+        V_max=np.array(vehicle.V_max),
         allocator=allocator.method, faults=records,
         waypoints=getattr(path, "waypoints", np.zeros((0, 3))),
         health_estimator=type(estimator).__name__, wall_time_s=wall,

@@ -178,7 +178,8 @@ class FaultRecord:
 RUN_FIELDS: dict[str, str] = {
     "vehicle": "vehicle name",
     "thruster_names": "thruster names, T1..Tm",
-    "thrust_max": "thrust bound of each thruster at the voltage limit [N]",
+    "thrust_min": "lower thrust bound of each thruster the allocator used, healthy [N]",
+    "thrust_max": "upper thrust bound of each thruster the allocator used, healthy [N]",
     "V_max": "voltage limit of each thruster [V]",
     "allocator": "allocator name (auvctl.allocation.ALLOCATOR_NAMES)",
     "faults": "the run's faults (FaultRecord)",
@@ -221,8 +222,12 @@ class SimulationResult:
         Vehicle name.
     thruster_names : tuple of str
         Thruster names; ``T1..Tm`` if empty.
-    thrust_max : (m,) ndarray
-        Thrust bound of each thruster at its voltage limit [N]; empty if unknown.
+    thrust_min, thrust_max : (m,) ndarray
+        Lower and upper bound on each thruster's thrust that the allocator used for the
+        healthy vehicle [N]: the thruster model at ``V_max`` within the file's
+        ``thrust_min_N``/``thrust_max_N`` caps, so asymmetric for a capped thruster; empty
+        if unknown. ``thrust_min`` defaults to ``-thrust_max`` (files written before it
+        was recorded held the symmetric model bound only).
     V_max : (m,) ndarray
         Voltage limit of each thruster [V]; empty if unknown.
     allocator : str
@@ -271,6 +276,7 @@ class SimulationResult:
     vehicle: str = ""
     thruster_names: tuple[str, ...] = ()
     thrust_max: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    thrust_min: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     V_max: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     allocator: str = ""
     faults: tuple[FaultRecord, ...] = ()
@@ -289,12 +295,20 @@ class SimulationResult:
             raise InputError(f"thruster_names: expected {m} names (one per column of n), "
                              f"got {len(names)}")
         object.__setattr__(self, "thruster_names", names)
-        for name in ("thrust_max", "V_max"):
+        for name in ("thrust_max", "thrust_min", "V_max"):
             arr = np.asarray(getattr(self, name), dtype=float).reshape(-1)
             if arr.size not in (0, m):
                 raise InputError(f"{name}: expected {m} values (one per thruster) or none, "
                                  f"got {arr.size}")
             object.__setattr__(self, name, arr)
+        if self.thrust_min.size == 0:
+            object.__setattr__(self, "thrust_min", -self.thrust_max)
+        elif self.thrust_max.size == 0:
+            raise InputError("thrust_min: given without thrust_max; expected both bounds "
+                             "or thrust_max alone")
+        if np.any(self.thrust_min > 0) or np.any(self.thrust_max < 0):
+            raise InputError(f"thrust bounds: expected thrust_min <= 0 <= thrust_max, got "
+                             f"{self.thrust_min.tolist()} .. {self.thrust_max.tolist()} N")
         object.__setattr__(self, "waypoints",
                            np.asarray(self.waypoints, dtype=float).reshape(-1, 3))
         object.__setattr__(self, "faults", tuple(self.faults))
@@ -447,7 +461,8 @@ class SimulationResult:
     def run_info(self) -> dict[str, Any]:
         """The typed facts of the run (:data:`RUN_FIELDS`) as plain JSON-able values."""
         return {"vehicle": self.vehicle, "thruster_names": list(self.thruster_names),
-                "thrust_max": self.thrust_max.tolist(), "V_max": self.V_max.tolist(),
+                "thrust_min": self.thrust_min.tolist(), "thrust_max": self.thrust_max.tolist(),
+                "V_max": self.V_max.tolist(),
                 "allocator": self.allocator, "faults": [f.to_dict() for f in self.faults],
                 "waypoints": self.waypoints.tolist(), "health_estimator": self.health_estimator,
                 "wall_time_s": self.wall_time_s, "completed": self.completed,
@@ -549,6 +564,7 @@ class SimulationResult:
                 "vehicle": str(run.get("vehicle", "")),
                 "thruster_names": tuple(run.get("thruster_names") or ()),
                 "thrust_max": np.array(run.get("thrust_max") or [], dtype=float),
+                "thrust_min": np.array(run.get("thrust_min") or [], dtype=float),
                 "V_max": np.array(run.get("V_max") or [], dtype=float),
                 "allocator": str(run.get("allocator", "")),
                 "faults": tuple(FaultRecord.from_dict(f) for f in run.get("faults") or ()),
