@@ -176,8 +176,9 @@ def thrust_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.
     black line over the (wide, coloured) delivered one, the allocator's healthy bounds (the
     voltage limit's, within a capped thruster's ``thrust_min_N``/``thrust_max_N``: both
     sides, so asymmetric where capped) dashed grey, intervals where the allocator put the
-    thruster at a bound shaded, and fault times dotted. A failed thruster's panel is hatched from its fault on and its
-    title says so, so a fault stays visible where the thrust was already zero.
+    thruster at a bound shaded, and fault times dotted. A failed thruster's panel is hatched
+    from its fault on and its title says so, so a fault stays visible where the thrust was
+    already zero.
 
     Parameters
     ----------
