@@ -503,7 +503,7 @@ def linearize_loop(
         )
     p = vehicle.thruster_params
     V0 = thrust_to_voltage(T0, p)
-    V_max = np.broadcast_to(np.asarray(p.V_max, float), V0.shape)
+    V_max = vehicle.V_max
     if np.any(np.abs(V0) > V_max):
         k = int(np.argmax(np.abs(V0) / V_max))
         raise InputError(

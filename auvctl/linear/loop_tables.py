@@ -13,10 +13,11 @@ import numpy as np
 
 from ..controller import ControllerGains, control_law
 from ..exceptions import InputError
-from ..health import split_thrusters
+from ..allocation import PseudoInverseAllocator
+from ..health import ThrusterHealth, split_thrusters
 from ..params import Vehicle
 from ..tables import Table
-from ..thruster import thrust_to_speed, thrust_to_voltage
+from ..thruster import thrust_to_speed
 from ..vehicle import DOF_NAMES, VehicleModel
 from .loop import CONTROLLED, LoopModel, controlled_channels, linearize_loop
 from .thruster import StepComparison
@@ -253,8 +254,8 @@ def loop_step_comparison(
 
     The nonlinear loop is assembled from the library's own blocks, in continuous time:
     :func:`auvctl.controller.control_law` -> pseudo-inverse allocation
-    (:func:`allocation_matrix`) -> steady-state voltage map
-    (:func:`auvctl.thruster.thrust_to_voltage`) saturated at ``+-V_max`` -> rotor dynamics
+    (:func:`allocation_matrix`) -> the allocators' steady-state voltage map, capped at
+    ``+-V_max`` (:meth:`auvctl.allocation.setup.AllocationSetup.voltage`) -> rotor dynamics
     (:func:`auvctl.thruster.thruster_rhs`) -> ``T = Tnn |n| n`` -> ``tau = B T`` ->
     :meth:`auvctl.vehicle.VehicleModel.rhs`; integrated with
     :func:`scipy.integrate.solve_ivp` (LSODA, rtol 1e-9). The linear loop is
@@ -294,7 +295,9 @@ def loop_step_comparison(
     loop = linearize_loop(vehicle, op, gains, failed, model=model)
     op = loop.op
     p = vehicle.thruster_params
-    V_max = np.broadcast_to(np.asarray(p.V_max, float), (vehicle.n_thrusters,))
+    # The allocators' one voltage map, capped at +-V_max (the failed thrusters' at 0).
+    voltage = PseudoInverseAllocator(vehicle).setup(
+        ThrusterHealth.from_failed(vehicle, loop.failed)).voltage
     P = loop.P_alloc
     B = model.B
     v_ned = model.rhs(0.0, op.x, op.tau)[:6]  # drift of the operating trajectory
@@ -304,7 +307,7 @@ def loop_step_comparison(
         ref = loop.eta_ref + v_ned * t
         ref[dof] += step
         T_d = P @ control_law(x[:6], x[6:], ref, gains)
-        V = np.clip(thrust_to_voltage(T_d, p), -V_max, V_max)
+        V = voltage(T_d)
         n_dot = thruster_rhs(t, n, V, p)
         return np.concatenate([model.rhs(t, x, B @ thrust(n, p)), n_dot])
 
