@@ -11,9 +11,9 @@ from collections.abc import Iterable, Sequence
 import control as ct
 import numpy as np
 
+from ..allocation import PseudoInverseAllocator
 from ..controller import ControllerGains, control_law
 from ..exceptions import InputError
-from ..allocation import PseudoInverseAllocator
 from ..health import ThrusterHealth, split_thrusters
 from ..params import Vehicle
 from ..tables import Table
