@@ -351,6 +351,12 @@ class ThrusterFault:
             object.__setattr__(self, "end_time", end)
         object.__setattr__(self, "options", MappingProxyType(opts))
 
+    def __reduce__(self) -> tuple:
+        # The options are a read-only mapping, which pickle cannot copy: rebuild the fault
+        # from plain values (so a scenario or campaign run with faults goes to a worker).
+        return (type(self), (self.thruster, self.time, self.kind, dict(self.options),
+                             self.detection_delay, self.end_time))
+
     def active_at(self, t: float) -> bool:
         """Whether the fault acts on the plant at time ``t`` [s]."""
         return self.time <= t and (self.end_time is None or t < self.end_time)

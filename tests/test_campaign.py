@@ -465,3 +465,31 @@ def test_campaign_rows_and_summary_to_pandas(small, serial_rows):
     table = summarize(serial_rows)
     sdf = table.to_pandas()
     assert sdf.values.tolist() == [list(r) for r in table.rows]
+
+
+def test_fault_times_are_typed_on_the_run_and_checked_when_the_campaign_is_read(tmp_path):
+    import pickle
+
+    from auvctl.faults import FaultSchedule
+
+    text = CAMPAIGN.replace("times = [5.0, 10.0]", "times = [5.0, 10.0]\nstagger = 4.0")
+    camp = load_campaign(write(tmp_path, text))
+    for spec in camp.runs:
+        assert isinstance(spec.faults, FaultSchedule)
+        fs = spec.inputs["fault_set"]
+        names = [spec.scenario.vehicle.thruster_names[f.thruster] for f in spec.faults.faults]
+        assert names == fs
+        if fs:
+            # Hand values: the first at the run's time, then 4 s apart in the set's order.
+            assert spec.fault_time == spec.inputs["fault_time_s"]
+            assert [f.time for f in spec.faults.faults] == [
+                spec.fault_time + 4.0 * j for j in range(len(fs))]
+        else:
+            assert spec.fault_time is None
+        # A run goes to worker processes whole, faults and all.
+        back = pickle.loads(pickle.dumps(spec))
+        assert back.faults == spec.faults and back.fault_time == spec.fault_time
+    # A stagger that pushes the second fault past the end is refused at load, naming the run.
+    late = CAMPAIGN.replace("times = [5.0, 10.0]", "times = [5.0, 10.0]\nstagger = 25.0")
+    with pytest.raises(ParameterError, match=r"run .*the fault on T3 at 35 s is outside the run"):
+        load_campaign(write(tmp_path, late, name="late.toml"))

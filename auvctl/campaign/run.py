@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -28,7 +28,7 @@ from .perturb import perturb_vehicle
 from .rows import RunRow
 
 __all__ = ["RunSpec", "run_scenario", "execute_run", "failed_row", "first_line",
-           "fault_times", "check_fault_time"]
+           "fault_times", "check_fault_time", "run_faults"]
 
 
 @dataclass(frozen=True)
@@ -44,7 +44,9 @@ class RunSpec:
     seed : int
         The run's seed (parameter draws, sensor noise).
     inputs : dict
-        The varied values: ``fault_set`` (thruster names), ``fault_time_s``, ``kind``,
+        The varied values as the campaign file gives them (they name the run:
+        :attr:`run_id` hashes them, and the row repeats them): ``fault_set`` (thruster
+        names), ``fault_time_s``, ``kind``,
         ``kind_options``, ``fault_kind`` (label), ``allocator``, ``health``,
         ``detection_delay_s``, ``ocean_current`` [m/s], ``parameter_uncertainty``; and,
         where the campaign uses them, ``strategy`` and ``setting`` (the label; the setting's
@@ -65,6 +67,11 @@ class RunSpec:
     campaign_id : str
         The campaign's identity (:mod:`auvctl.campaign.identity`); with ``run_id`` it
         names the run's Dask task, so runs of different campaigns never share a key.
+    faults : FaultSchedule
+        The run's faults, typed and checked once when the campaign is read
+        (:func:`run_faults`); what the run flies.
+    fault_time : float or None
+        The run's fault time [s] (its first fault's), None for a fault-free run.
     """
 
     index: int
@@ -77,6 +84,8 @@ class RunSpec:
     stagger: float = 0.0
     source: str = "<campaign>"
     campaign_id: str = ""
+    faults: FaultSchedule = field(default_factory=FaultSchedule)
+    fault_time: float | None = None
 
     @property
     def task_key(self) -> str:
@@ -96,9 +105,9 @@ def first_line(exc: BaseException) -> str:
     return text.splitlines()[0] if text else ""
 
 
-def _describe_inputs(inp: dict) -> str:
+def _describe_inputs(inp: dict, fault_time: float | None) -> str:
     fs = "+".join(inp["fault_set"]) or "no fault"
-    return (f"{fs} {inp['fault_kind']} at {inp['fault_time_s']} s, {inp['allocator']}, "
+    return (f"{fs} {inp['fault_kind']} at {fault_time} s, {inp['allocator']}, "
             f"{inp['health']}")
 
 
@@ -123,18 +132,65 @@ def check_fault_time(t: float, duration: float, what: str) -> float:
     return t
 
 
-def fault_times(spec: RunSpec) -> dict[str, float]:
-    """Thruster name to the time of its fault [s]: the run's fault time, then ``stagger``
-    apart in the order of the set (the one place that formula is written).
+def run_faults(scenario: Scenario, inputs: dict, stagger: float,
+               where: str) -> tuple[FaultSchedule, float | None]:
+    """A campaign run's faults, read once from its inputs when the campaign is read.
+
+    One fault per thruster of ``inputs["fault_set"]``, the first at
+    ``inputs["fault_time_s"]`` and the others ``stagger`` apart in the order of the set (the
+    one place that formula is written), each with the run's kind, options and oracle delay
+    and checked by :func:`check_fault_time` against the run's duration.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run's base scenario (its vehicle names the thrusters; its duration bounds the
+        times).
+    inputs : dict
+        The run's varied values (:attr:`RunSpec.inputs`).
+    stagger : float
+        Time between successive faults of the set [s].
+    where : str
+        The campaign file and run (``"<file>: run <run id>"``), for messages.
+
+    Returns
+    -------
+    faults : FaultSchedule
+    fault_time : float or None
+        The first fault's time [s]; None without faults.
+
+    Raises
+    ------
+    ParameterError
+        If a fault is invalid or falls outside the run; the message starts with ``where``
+        and the run's inputs.
+    """
+    if not inputs["fault_set"]:
+        return FaultSchedule(), None
+    t0 = float(inputs["fault_time_s"])
+    where = f"{where} ({_describe_inputs(inputs, t0)})"
+    faults = []
+    try:
+        for j, name in enumerate(inputs["fault_set"]):
+            t = check_fault_time(t0 + j * stagger, scenario.duration, f"the fault on {name}")
+            faults.append(ThrusterFault(
+                thruster=scenario.vehicle.thruster_index(name), time=t, kind=inputs["kind"],
+                options=dict(inputs["kind_options"]),
+                detection_delay=inputs["detection_delay_s"] or 0.0))
+    except ParameterError as exc:
+        raise ParameterError(f"{where}: {exc}") from exc
+    return FaultSchedule(tuple(faults)), t0
+
+
+def fault_times(spec: RunSpec) -> dict[int, float]:
+    """Thruster index (0-based) to the time of its fault [s] (``{}`` for a fault-free run).
 
     Parameters
     ----------
     spec : RunSpec
-        The run (``{}`` for a fault-free one).
+        The run.
     """
-    inp = spec.inputs
-    return {name: inp["fault_time_s"] + j * spec.stagger
-            for j, name in enumerate(inp["fault_set"])}
+    return {f.thruster: f.time for f in spec.faults.faults}
 
 
 def run_scenario(spec: RunSpec) -> Scenario:
@@ -148,31 +204,14 @@ def run_scenario(spec: RunSpec) -> Scenario:
     Returns
     -------
     Scenario
-        ``spec.scenario`` with ``faults`` (one per thruster of the set, at
-        :func:`fault_times`, with the run's kind, options and oracle delay), ``allocator``
-        and ``ocean_current`` replaced; everything else, the allocator options included,
-        as in the base scenario -- except under a strategy, whose allocator, allocator
-        options, guidance and guidance options replace the base scenario's.
-
-    Raises
-    ------
-    ParameterError
-        If a fault is invalid or falls after the end of the run; the message names the
-        campaign file and the run.
+        ``spec.scenario`` with ``faults`` (:attr:`RunSpec.faults`, built and checked when
+        the campaign was read), ``allocator`` and ``ocean_current`` replaced; everything
+        else, the allocator options included, as in the base scenario -- except under a
+        strategy, whose allocator, allocator options, guidance and guidance options replace
+        the base scenario's.
     """
     inp = spec.inputs
     base = spec.scenario
-    where = f"{spec.source}: run {spec.run_id} ({_describe_inputs(inp)})"
-    faults = []
-    try:
-        for name, t in fault_times(spec).items():
-            check_fault_time(t, base.duration, f"the fault on {name}")
-            faults.append(ThrusterFault(
-                thruster=base.vehicle.thruster_index(name), time=t, kind=inp["kind"],
-                options=dict(inp["kind_options"]),
-                detection_delay=inp["detection_delay_s"] or 0.0))
-    except ParameterError as exc:
-        raise ParameterError(f"{where}: {exc}") from exc
     changes: dict[str, Any] = {"allocator": inp["allocator"]}
     if inp.get("strategy"):
         from ..strategy import get_strategy
@@ -187,7 +226,7 @@ def run_scenario(spec: RunSpec) -> Scenario:
             "controller_options": {k: v for k, v in strat.controller.items()
                                    if k != "name"},
         }
-    return replace(base, faults=FaultSchedule(tuple(faults)),
+    return replace(base, faults=spec.faults,
                    ocean_current=np.array(inp["ocean_current"], dtype=float), **changes)
 
 
@@ -197,7 +236,7 @@ def _empty_row(spec: RunSpec) -> RunRow:
     return RunRow(
         run_id=spec.run_id, index=spec.index, seed=spec.seed,
         fault_set="+".join(inp["fault_set"]), n_faults=len(inp["fault_set"]),
-        fault_time_s=inp["fault_time_s"], fault_kind=inp["fault_kind"],
+        fault_time_s=spec.fault_time, fault_kind=inp["fault_kind"],
         allocator=inp["allocator"], health=inp["health"],
         detection_delay_s=inp["detection_delay_s"], current_north_m_s=cur[0],
         current_east_m_s=cur[1], current_down_m_s=cur[2],
@@ -298,7 +337,7 @@ def _simulate_run(spec: RunSpec, row: RunRow) -> None:
         pe = np.max(np.abs(path_error(result.eta[:, :3], result.waypoints)), axis=0)
         row.max_abs_path_error_x_m, row.max_abs_path_error_y_m, row.max_abs_path_error_z_m = (
             float(v) for v in pe)
-    t_fault = inp["fault_time_s"] if inp["fault_set"] else None
+    t_fault = spec.fault_time
     if t_fault is not None and t_fault < result.t[-1]:
         after = result.window(t_fault, float(result.t[-1])).metrics()
         row.max_position_error_after_fault_m = after["max_position_error_norm_m"]
@@ -308,7 +347,7 @@ def _simulate_run(spec: RunSpec, row: RunRow) -> None:
         row.max_heading_deviation_after_fault_rad = row.max_abs_heading_error_rad
     if estimator is not None:
         names = scenario.vehicle.thruster_names
-        faulty = {scenario.vehicle.thruster_index(n): t for n, t in fault_times(spec).items()}
+        faulty = fault_times(spec)
         dets = estimator.detections
         true = [d for d in dets if d.thruster in faulty and d.time >= faulty[d.thruster]]
         row.detections = "; ".join(

@@ -89,7 +89,7 @@ from ..exceptions import ParameterError
 from ..faults import FAULT_KINDS, FaultSchedule
 from ..scenario import apply_overrides, builtin_scenarios, parse_scenario
 from .identity import campaign_settings, identity_of
-from .run import RunSpec, check_fault_time, run_scenario
+from .run import RunSpec, check_fault_time, run_faults, run_scenario
 
 __all__ = [
     "DEFAULT_MAX_RUNS",
@@ -515,9 +515,14 @@ def parse_campaign(data: dict[str, Any], source_name: str = "<campaign>",
 
     runs = []
     for index, inp in enumerate(combos):
-        spec = RunSpec(index=index, run_id=_run_id(index, inp), seed=_seed_for(seed, index),
-                       inputs=inp, scenario=bases[inp.get("setting", "")], detector=det,
-                       success=success, stagger=stagger, source=source_name)
+        run_id = _run_id(index, inp)
+        base = bases[inp.get("setting", "")]
+        # The fault times enter here, typed and checked once for every run.
+        faults, fault_time = run_faults(base, inp, stagger, f"{source_name}: run {run_id}")
+        spec = RunSpec(index=index, run_id=run_id, seed=_seed_for(seed, index),
+                       inputs=inp, scenario=base, detector=det, success=success,
+                       stagger=stagger, source=source_name, faults=faults,
+                       fault_time=fault_time)
         run_scenario(spec)  # validate every run before anything runs
         runs.append(spec)
     if not runs:
