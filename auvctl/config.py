@@ -524,9 +524,11 @@ class TableReader:
         name = f"{self.prefix}.{key}" if self.prefix else key
         return [TableReader(v, self.source, f"{name}[{i}]") for i, v in enumerate(value)]
 
-    def raw(self, key: str, default: Any = MISSING) -> Any:
-        """The value as parsed, for callers that check it themselves."""
-        self._record(key, {}, default)
+    def raw(self, key: str, default: Any = MISSING,
+            schema: dict[str, Any] | None = None) -> Any:
+        """The value as parsed, for callers that check it themselves (``schema``: what
+        they accept, as JSON Schema, for :func:`recording_keys`; anything if omitted)."""
+        self._record(key, schema or {}, default)
         return self._get(key, default)
 
     def keys(self) -> Iterator[str]:

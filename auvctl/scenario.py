@@ -87,6 +87,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .allocation import ALLOCATOR_NAMES, ALLOCATORS, Allocator, make_allocator
+from .allocation.options import AllocatorOptions, read_allocator_options
 from .config import MAX_MAGNITUDE, TableReader, builtin_names, read_toml, resolve_file
 from .controller import CONTROLLER_LAWS, ControllerGains
 from .exceptions import InputError, ParameterError
@@ -119,8 +120,11 @@ class Scenario:
     gains : ControllerGains
     allocator : str
         Allocator name (:data:`auvctl.allocation.ALLOCATOR_NAMES`).
-    allocator_options : dict
-        Keyword options for :func:`auvctl.allocation.make_allocator`.
+    allocator_options : AllocatorOptions
+        The allocator's options, checked for :attr:`allocator`
+        (:class:`~auvctl.allocation.options.AllocatorOptions`; a plain dict given here is
+        checked and converted once, on construction, and so are the options of another
+        method when :func:`dataclasses.replace` changes the allocator).
     faults : FaultSchedule
     ocean_current : (3,) ndarray
         Constant current in NED [m/s].
@@ -152,7 +156,7 @@ class Scenario:
     duration: float
     gains: ControllerGains = field(default_factory=ControllerGains)
     allocator: str = "pinv"
-    allocator_options: Mapping[str, Any] = field(default_factory=dict)
+    allocator_options: AllocatorOptions | Mapping[str, Any] = field(default_factory=dict)
     faults: FaultSchedule = field(default_factory=FaultSchedule)
     ocean_current: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
     options: SimulationOptions = field(default_factory=SimulationOptions)
@@ -166,6 +170,16 @@ class Scenario:
     guidance_options: Mapping[str, Any] = field(default_factory=dict)
     controller: str = "paper"
     controller_options: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        opts = self.allocator_options
+        if not (isinstance(opts, AllocatorOptions) and opts.method == self.allocator):
+            try:
+                opts = AllocatorOptions.build(self.allocator, opts,
+                                              f"{self.file or self.name}: allocator")
+            except InputError as exc:
+                raise ParameterError(str(exc)) from exc
+            object.__setattr__(self, "allocator_options", opts)
 
     def make_controller(self, allocator: Allocator) -> Any:
         """Build the scenario's controller (None for ``"paper"``: the paper's law with
@@ -226,7 +240,7 @@ class Scenario:
         if checked is not None:
             return checked
         where = f"{self.file or self.name}: allocator"
-        options = dict(self.allocator_options)
+        options = self.allocator_options.as_kwargs()
         # A rate-limited method bounds the thrust change over one control period: that of
         # the loop it runs in, never an assumed one.
         control_period = 1.0 / self.options.control_rate
@@ -512,7 +526,7 @@ def parse_scenario(
 
     at = top.table("allocator", {})
     allocator = at.string("name", "pinv", choices=ALLOCATOR_NAMES)
-    allocator_options = {k: at.raw(k) for k in list(at.keys()) if k != "name"}
+    allocator_options = read_allocator_options(at, allocator)
     at.finish()
 
     gt = top.table("guidance", {})

@@ -242,11 +242,11 @@ def test_every_method_listed_and_built():
 
 
 def test_unsupported_option_is_a_clear_error():
-    with pytest.raises(InputError, match="an option is not accepted by 'direct': 'weights'; "
-                                         "it accepts no options"):
+    with pytest.raises(InputError, match="weights: not an option of allocator 'direct'; "
+                                         "it takes no options"):
         make_allocator("direct", PAPER, weights=np.ones(6))
-    with pytest.raises(InputError, match="not accepted by 'sls': 'epsilon'; it accepts "
-                                         "'weights', 'dof_weights'"):
+    with pytest.raises(InputError, match="epsilon: not an option of allocator 'sls'; it "
+                                         "takes 'weights', 'dof_weights'"):
         make_allocator("sls", PAPER, epsilon=1e-3)
     with pytest.raises(InputError, match="lp-thrust.*no residual objective"):
         make_allocator("lp-thrust", PAPER, dof_weights=np.ones(6))

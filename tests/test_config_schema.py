@@ -76,6 +76,13 @@ CASES = [
     ("negative gain", _scenario(controller__k_v=-5.0), False),
     ("unknown controller key", _scenario(controller__k_q=5.0), False),
     ("unknown method", _scenario(allocator__name="pinv2"), False),
+    ("allocator option", _scenario(allocator__weights=[1.0, 1, 1, 1, 1, 2]), True),
+    ("unknown allocator option", _scenario(allocator__wieghts=[1.0] * 6), False),
+    ("allocator option of the wrong type", _scenario(allocator__weights="ones"), False),
+    ("solver settings, the solver's own keys", _scenario(
+        allocator__name="fast-qp", allocator__settings={"iter_limit": 2000}), True),
+    ("solver option of the wrong type", _scenario(allocator__name="qp",
+                                                  allocator__polish="yes"), False),
     ("partial fault with its option", _scenario(faults__0__kind="partial",
                                                 faults__0__effectiveness=0.3), True),
     ("unknown fault kind", _scenario(faults__0__kind="broken"), False),

@@ -184,7 +184,8 @@ def test_bad_paths(tmp_path, path_table, match):
 
 def test_unknown_allocator_option_is_a_parameter_error(tmp_path):
     # Refused when the file is loaded (the allocator is built once then), not mid-run.
-    with pytest.raises(ParameterError, match="allocator: an option is not accepted"):
+    with pytest.raises(ParameterError, match="allocator.bogus: not an option of allocator "
+                                             "'pinv'"):
         load_scenario(write(tmp_path, MINIMAL + "[allocator]\nname = 'pinv'\nbogus = 1\n"))
 
 

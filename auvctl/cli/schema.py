@@ -107,7 +107,8 @@ def _render(node: dict[str, Any], description: str | None = None) -> dict[str, A
         if node["props"]:
             out["properties"] = {k: _render(v) for k, v in sorted(node["props"].items())}
         if out.get("type") == "object" or node["props"] and not node["schema"]:
-            out["additionalProperties"] = bool(node["open"])
+            # (a reader may say itself that a table is open: a solver's own settings)
+            out.setdefault("additionalProperties", bool(node["open"]))
         # Required: asked for as required in every reading of the table (a key read only
         # for some values of another, like a method's options, is not).
         n = len(node["readings"])
