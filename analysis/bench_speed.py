@@ -242,6 +242,18 @@ def _rst(record: dict) -> list[str]:
     return lines
 
 
+#: Where the hand-kept sections of speed.rst start (measurements of one change, made with
+#: their own commands); rewriting the table keeps them.
+HAND_MARK = ".. Kept by hand from here on; bench_speed.py keeps it when it rewrites the table."
+
+
+def _write_rst(record: dict) -> None:
+    path = OUT / "speed.rst"
+    old = path.read_text() if path.exists() else ""
+    kept = old[old.index(HAND_MARK):] if HAND_MARK in old else ""
+    path.write_text("\n".join(_rst(record)) + "\n" + ("\n" + kept if kept else ""))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline", type=Path, help="another auvctl checkout to measure beside")
@@ -260,7 +272,7 @@ def main() -> None:
     args = ap.parse_args()
     if args.rst_only:
         record = json.loads((OUT / "speed.json").read_text())
-        (OUT / "speed.rst").write_text("\n".join(_rst(record)) + "\n")
+        _write_rst(record)
         return
 
     record = {"machine": {"platform": platform.platform(), "cpu_count": os.cpu_count(),
@@ -280,7 +292,7 @@ def main() -> None:
         return
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "speed.json").write_text(json.dumps(record, indent=2) + "\n")
-    (OUT / "speed.rst").write_text("\n".join(_rst(record)) + "\n")
+    _write_rst(record)
     print(f"wrote {OUT / 'speed.json'} and {OUT / 'speed.rst'}")
 
 

@@ -37,7 +37,8 @@ Layout (every key but ``name``, ``vehicle``, ``duration`` and ``path.waypoints``
 
     [allocator]
     name = "pinv"                   # pinv, pinv-scaled, closed-form, qp, fast-qp
-    # any other key is passed to the allocator (e.g. dof_weights = [1, 1, 1, 1, 1, 0.1])
+    # any other key is an option of that method (e.g. dof_weights = [1, 1, 1, 1, 1, 0.1]),
+    # checked when the file is read (auvctl.allocation.options)
 
     [guidance]                      # optional; default "path"
     name = "fault-aware"            # path, fault-aware or position-first
