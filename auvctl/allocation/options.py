@@ -74,6 +74,7 @@ _NUMBERS = OptionType("a list of numbers", _numbers,
 # The solver's own settings: their keys are the solver's, checked when it is built.
 _TABLE = OptionType("a table of solver settings", lambda v: isinstance(v, Mapping),
                     {"type": "object", "additionalProperties": True})
+_DAQP = OptionType("a table of DAQP settings", _TABLE.check, _TABLE.schema)
 _BOOL = OptionType("true or false", lambda v: isinstance(v, bool), {"type": "boolean"})
 _STRING = OptionType("a string", lambda v: isinstance(v, str), {"type": "string"})
 
@@ -89,7 +90,7 @@ OPTION_TYPES: Mapping[str, OptionType] = MappingProxyType({
     "solver": _STRING,
     "solver_options": _TABLE,
     "retry_options": _TABLE,
-    "settings": _TABLE,
+    "settings": _DAQP,
     "polish": _BOOL,
     "max_iter": OptionType("a whole number", lambda v: isinstance(v, int)
                            and not isinstance(v, bool), {"type": "integer"}),
