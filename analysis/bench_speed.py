@@ -24,6 +24,10 @@ Usage::
 
     .venv/bin/python analysis/bench_speed.py [--baseline DIR] [--repeat 3] [--campaign]
         [--report] [--report-full] [--no-write]
+    .venv/bin/python analysis/bench_speed.py --kernel ROUNDS [--baseline DIR] [--repeat 5]
+
+``--kernel`` measures only the closed loop in process (Case 1 and Case 2, pinv, 10 Hz),
+the two trees alternating, and prints the times without writing.
 """
 
 from __future__ import annotations
@@ -85,6 +89,40 @@ for name, n in (("pinv", 2000), ("fast-qp", 2000), ("qp", 200)):
     out[name] = (time.perf_counter() - t0) / n
 print(json.dumps(out))
 """
+
+
+KERNEL = r"""
+import json, time
+from auvctl.scenario import load_scenario
+rows = {}
+for case in ("paper-case1", "paper-case2"):
+    scen = load_scenario(case, ["allocator.name=pinv"])
+    alloc = scen.make_allocator()
+    scen.run(allocator=alloc)  # warm-up: compile cache, allocator set-up
+    rows[case] = min(_t(scen, alloc) for _ in range(REPEAT))  # best wall, its CPU
+print(json.dumps(rows))
+"""
+
+
+def kernel_times(trees: dict[str, Path], rounds: int, repeat: int) -> dict[str, object]:
+    """The in-process time of Case 1 and Case 2 (pinv, 10 Hz) in each tree, alternating
+    the trees' order from round to round; each round a fresh process per tree.
+
+    Returns the best wall time (and the CPU time of that run) per tree and case over all
+    rounds, every round's values, and the 1-minute load average before each process.
+    """
+    code = CASE2_HEAD + KERNEL.replace("REPEAT", str(repeat))
+    runs: dict[str, list] = {label: [] for label in trees}
+    loads = []
+    for r in range(rounds):
+        order = list(trees.items()) if r % 2 == 0 else list(trees.items())[::-1]
+        for label, tree in order:
+            loads.append(round(os.getloadavg()[0], 1))
+            runs[label].append(_python(tree, code))
+    best = {label: {case: min(x[case] for x in rs) for case in rs[0]}
+            for label, rs in runs.items()}
+    return {"best_wall_cpu_s": best, "rounds": runs, "load_1min": loads,
+            "cores": os.cpu_count()}
 
 
 def _env(tree: Path, **extra: str) -> dict[str, str]:
@@ -269,7 +307,16 @@ def main() -> None:
                          "shown beside; repeatable, instead of --baseline")
     ap.add_argument("--rst-only", action="store_true",
                     help="only rewrite speed.rst from an existing speed.json")
+    ap.add_argument("--kernel", type=int, metavar="ROUNDS",
+                    help="only the in-process Case 1 and Case 2 times (pinv, 10 Hz) of this "
+                         "tree and --baseline, alternating, ROUNDS rounds; printed as JSON")
     args = ap.parse_args()
+    if args.kernel:
+        trees = {"now (this tree)": ROOT}
+        if args.baseline is not None:
+            trees = {"baseline": args.baseline.resolve(), **trees}
+        print(json.dumps(kernel_times(trees, args.kernel, args.repeat), indent=1))
+        return
     if args.rst_only:
         record = json.loads((OUT / "speed.json").read_text())
         _write_rst(record)
