@@ -10,8 +10,11 @@ Each equation of the DC-motor + propeller model is written here once, as a funct
 - :func:`driver_voltage_coef` -- the voltage a current-limiting driver applies;
 - :func:`steady_voltage_coef`, :func:`speed_for_thrust_coef` and
   :func:`thrust_voltage_coef` -- the steady state of Eq. 13 and the allocators' voltage map;
+- :func:`directional_law`, :func:`speed_for_thrust_dir`, :func:`thrust_voltage_dir_coef` --
+  the same for a propeller with coefficients per direction (an identified thruster);
 - :func:`rotor_accel` -- ``dn/dt = a V - b n - c |n| n`` (Eq. 11 divided by ``2 pi Jp``);
 - :func:`rotor_speed` -- its exact solution under a held voltage, with the zero crossing;
+  :func:`rotor_speed_dir` with a torque coefficient per direction;
   :func:`rotor_speed_limited` the same behind a current-limiting driver; :func:`rotor_rk4`
   and :func:`rotor_series_rk4` integrate it by RK4 instead.
 
@@ -41,8 +44,13 @@ __all__ = [
     "speed_for_thrust_coef",
     "thrust_voltage_coef",
     "thrust_voltages",
+    "directional_law",
+    "speed_for_thrust_dir",
+    "thrust_voltage_dir_coef",
+    "thrust_voltages_dir",
     "rotor_accel",
     "rotor_speed",
+    "rotor_speed_dir",
     "rotor_speeds",
     "rotor_speed_grid",
     "rotor_speed_limited",
@@ -193,6 +201,109 @@ def thrust_voltages(T: np.ndarray, inv_Tnn: np.ndarray, k1: np.ndarray, k2: np.n
             out[r, i] = thrust_voltage_coef(T[r, i], inv_Tnn[i], k1[i], k2[i], V_cap[i])
 
 
+@jit_inline
+def directional_law(n: float, k_pos: float, k_neg: float, k3_pos: float,
+                    k3_neg: float) -> float:
+    """A propeller law with a coefficient per direction: ``k_s |n| n + k3_s n^3`` [N or N m].
+
+    ``s`` is the sign of ``n`` (``k_pos, k3_pos`` for ``n >= 0``). Thrust of an identified
+    propeller ``T = Tnn_s n^2 + Tn3_s n^3`` signed by the direction (paper Eq. 7 with a
+    speed-dependent, direction-dependent coefficient; docs/identification.rst), or its load
+    torque with ``k3 = 0`` (Eq. 8). With ``k_pos = k_neg`` and ``k3 = 0`` it equals
+    :func:`signed_square` bit for bit (``k_neg + 0 = k_neg``, ``x + 0 n^3 = x``).
+
+    Parameters
+    ----------
+    n : float or ndarray
+        Propeller speed [rps].
+    k_pos, k_neg : float or ndarray
+        ``Tnn`` [N/rps^2] (or ``Qnn`` [N m/rps^2]) forward and reverse.
+    k3_pos, k3_neg : float or ndarray
+        ``Tn3`` [N/rps^3] forward and reverse, ``>= 0`` (0 for a torque).
+    """
+    forward = n >= 0.0
+    k = k_neg + (k_pos - k_neg) * forward
+    k3 = k3_neg + (k3_pos - k3_neg) * forward
+    return k * np.abs(n) * n + k3 * n * n * n
+
+
+@jit
+def speed_for_thrust_dir(T: float, inv_pos: float, inv_neg: float, r_pos: float,
+                         r_neg: float) -> float:
+    """Propeller speed for thrust ``T`` under :func:`directional_law` [rps].
+
+    With ``x = T / Tnn_s`` and ``r_s = Tn3_s / Tnn_s`` the magnitude ``m = |n|`` solves
+    ``m^2 + r_s m^3 = |x|``; for ``r_s = 0`` that is :func:`speed_for_thrust_coef`
+    exactly. Otherwise Newton's method from ``sqrt(|x|)``, an upper bound since ``r_s >= 0``;
+    the left side is convex and increasing for ``m > 0``, so the iterates fall monotonically
+    to the root (stopped at a relative step of 1e-14 or after 40 steps).
+
+    Parameters
+    ----------
+    T : float
+        Thrust [N].
+    inv_pos, inv_neg : float
+        ``1 / (e Tnn)`` forward and reverse [rps^2/N].
+    r_pos, r_neg : float
+        ``Tn3 / Tnn`` forward and reverse [1/rps], ``>= 0``.
+    """
+    inv = inv_pos if T >= 0.0 else inv_neg
+    r = r_pos if T >= 0.0 else r_neg
+    x = T * inv
+    m = math.sqrt(abs(x))
+    if r != 0.0 and m > 0.0:
+        target = abs(x)
+        for _ in range(40):
+            f = m * m * (1.0 + r * m) - target
+            step = f / (m * (2.0 + 3.0 * r * m))
+            m -= step
+            if abs(step) <= 1e-14 * m:
+                break
+    return math.copysign(m, x)
+
+
+@jit
+def thrust_voltage_dir_coef(T: float, inv_pos: float, inv_neg: float, r_pos: float,
+                            r_neg: float, k1: float, k2_pos: float, k2_neg: float,
+                            V_cap: float) -> float:
+    """:func:`thrust_voltage_coef` for a thruster with coefficients per direction [V].
+
+    The steady voltage ``n (k1 + k2_s |n|)`` (:func:`steady_voltage_coef`) of
+    :func:`speed_for_thrust_dir`, clipped to ``+-V_cap``; ``k1 = 2 pi Km + 2 pi B Ra / Km``
+    with viscous friction ``B``, ``k2_s = Ra Qnn_s / Km``. With equal coefficients and
+    ``r = 0`` it is :func:`thrust_voltage_coef` operation for operation.
+
+    Parameters
+    ----------
+    T : float
+        Thrust [N].
+    inv_pos, inv_neg, r_pos, r_neg : float
+        As in :func:`speed_for_thrust_dir`.
+    k1 : float
+        [V/rps].
+    k2_pos, k2_neg : float
+        [V/rps^2] forward and reverse.
+    V_cap : float
+        Voltage limit [V], ``>= 0``.
+    """
+    n = speed_for_thrust_dir(T, inv_pos, inv_neg, r_pos, r_neg)
+    V = steady_voltage_coef(n, k1, k2_pos if n >= 0.0 else k2_neg)
+    return min(max(V, -V_cap), V_cap)
+
+
+@jit
+def thrust_voltages_dir(T: np.ndarray, inv_pos: np.ndarray, inv_neg: np.ndarray,
+                        r_pos: np.ndarray, r_neg: np.ndarray, k1: np.ndarray,
+                        k2_pos: np.ndarray, k2_neg: np.ndarray, V_cap: np.ndarray,
+                        out: np.ndarray) -> None:
+    """:func:`thrust_voltage_dir_coef` for ``N`` rows of ``m`` thrusts into ``out`` [V]."""
+    for r in range(T.shape[0]):
+        for i in range(T.shape[1]):
+            out[r, i] = thrust_voltage_dir_coef(T[r, i], inv_pos[i], inv_neg[i], r_pos[i],
+                                                r_neg[i], k1[i], k2_pos[i], k2_neg[i],
+                                                V_cap[i])
+
+
 # ---------------------------------------------------------------------------------------
 # The rotor over an interval of held voltage
 # ---------------------------------------------------------------------------------------
@@ -299,6 +410,32 @@ def rotor_speed(n0: float, V: float, t: float, a: float, b: float, c: float) -> 
     float
         ``n(t)`` [rps].
     """
+    return rotor_speed_dir(n0, V, t, a, b, c, c)
+
+
+@jit
+def rotor_speed_dir(n0: float, V: float, t: float, a: float, b: float, c_pos: float,
+                    c_neg: float) -> float:
+    """:func:`rotor_speed` with a load-torque coefficient for each direction of rotation [rps].
+
+    The solution of ``dn/dt = a V - b n - c_s |n| n`` with ``c_s = c_pos`` while ``n > 0``
+    and ``c_neg`` while ``n < 0`` (a propeller whose torque coefficient differs in reverse);
+    each branch of constant sign is the Riccati solution of :func:`rotor_speed` with its
+    own coefficient, joined at the zero crossing. With ``c_pos = c_neg`` it is
+    :func:`rotor_speed` operation for operation.
+
+    Parameters
+    ----------
+    n0, V, t, a, b : float
+        As in :func:`rotor_speed`.
+    c_pos, c_neg : float
+        ``c`` [1/rps] for positive and for negative speed, ``>= 0``.
+
+    Returns
+    -------
+    float
+        ``n(t)`` [rps].
+    """
     if n0 != 0.0:
         s = 1.0 if n0 > 0.0 else -1.0
     elif V > 0.0:
@@ -309,11 +446,13 @@ def rotor_speed(n0: float, V: float, t: float, a: float, b: float, c: float) -> 
         s = 0.0
     m0 = abs(n0)
     u = s * a * V
+    c = c_neg if s < 0.0 else c_pos
     if u < 0.0 and m0 > 0.0:  # the voltage reverses the rotor
         tz = _time_to(m0, u, b, c, 0.0)
         if t <= tz:
             return s * _m_branch(m0, u, b, c, t)
-        return -s * _m_branch(0.0, -u, b, c, t - tz)
+        c_other = c_pos if s < 0.0 else c_neg
+        return -s * _m_branch(0.0, -u, b, c_other, t - tz)
     k = math.sqrt(b * b + 4.0 * c * u)
     m1 = 2.0 * u / (b + k)
     d0 = m0 - m1

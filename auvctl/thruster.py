@@ -40,11 +40,13 @@ from ._jit import python
 from .exceptions import InputError, ParameterError
 from .rotor import (
     armature_current_coef,
+    directional_law,
     driver_voltage_coef,
     rotor_rk4,
     rotor_speed_grid,
     signed_square,
     speed_for_thrust_coef,
+    speed_for_thrust_dir,
     steady_voltage_coef,
 )
 
@@ -68,9 +70,18 @@ __all__ = [
     "rotor_speed_zoh",
     "rotor_step",
     "voltage_coefficients",
+    "voltage_coefficient_rev",
+    "friction_torque",
     "per_thruster",
     "TWO_PI",
 ]
+
+#: The optional fields of :class:`ThrusterParams` for a propeller that is not symmetric.
+_DIRECTIONAL = ("Tnn_rev", "Qnn_rev", "Tn3", "Tn3_rev", "B_visc")
+
+def _given(value: ArrayLike | None, default: ArrayLike) -> ArrayLike:
+    return default if value is None else value
+
 
 #: ``2 pi`` [rad/rev]: speeds are in rev/s, the motor equations in rad/s.
 TWO_PI = 2.0 * np.pi
@@ -124,6 +135,16 @@ class ThrusterParams:
         driver lowers ``|V|`` so that ``|i_a| <= I_max``
         (:func:`auvctl.rotor.driver_voltage_coef`). ``None``: no limit (the paper's driver).
         Vehicle files give it as ``I_max`` in ``[thruster_model]`` or per thruster.
+    Tnn_rev, Qnn_rev : float or (m,) ndarray or None, default None
+        Thrust and torque coefficients in reverse (``n < 0``) [N/rps^2], [N m/rps^2], for a
+        propeller that is not symmetric (an identified thruster,
+        :mod:`auvctl.identification`); ``None``: ``Tnn`` and ``Qnn``.
+    Tn3, Tn3_rev : float or (m,) ndarray or None, default None
+        Speed-dependent thrust ``T = Tnn_s n^2 + Tn3_s n^3`` forward and reverse [N/rps^3],
+        ``>= 0`` (:func:`auvctl.rotor.directional_law`); ``None``: 0.
+    B_visc : float or (m,) ndarray or None, default None
+        Viscous friction of the motor [N m s/rad], torque ``2 pi B_visc n``; ``None``: 0
+        (the paper's motor). Not combined with ``I_max``.
     """
 
     Ra: ArrayLike
@@ -133,9 +154,26 @@ class ThrusterParams:
     Qnn: ArrayLike
     V_max: ArrayLike
     I_max: ArrayLike | None = None
+    Tnn_rev: ArrayLike | None = None
+    Qnn_rev: ArrayLike | None = None
+    Tn3: ArrayLike | None = None
+    Tn3_rev: ArrayLike | None = None
+    B_visc: ArrayLike | None = None
 
     def __post_init__(self) -> None:
         for f in fields(self):
+            if f.name in _DIRECTIONAL:
+                raw = getattr(self, f.name)
+                if raw is not None:
+                    value = np.asarray(raw, dtype=float)
+                    ok = value >= 0 if f.name in ("Tn3", "Tn3_rev", "B_visc") else value > 0
+                    if not np.all(np.isfinite(value)) or not np.all(ok):
+                        raise ParameterError(
+                            f"thruster parameter {f.name}: expected finite values "
+                            f"{'>= 0' if f.name in ('Tn3', 'Tn3_rev', 'B_visc') else '> 0'},"
+                            f" got {value.tolist()}")
+                    object.__setattr__(self, f.name, value if value.ndim else float(value))
+                continue
             if f.name == "I_max":
                 if self.I_max is not None:
                     value = np.asarray(self.I_max, dtype=float)
@@ -152,6 +190,33 @@ class ThrusterParams:
                     f"got {value.tolist()}"
                 )
             object.__setattr__(self, f.name, value if value.ndim else float(value))
+
+        if self.directional and self.I_max is not None:
+            raise ParameterError(
+                "thruster parameters: a current limit I_max is modelled for the paper's "
+                "symmetric motor only; expected no I_max with Tnn_rev, Qnn_rev, Tn3, Tn3_rev "
+                "or B_visc, got both")
+
+    @property
+    def directional(self) -> bool:
+        """Whether any direction-dependent or friction parameter is given (then the
+        equations of :func:`auvctl.rotor.directional_law` and friction apply)."""
+        return any(getattr(self, name) is not None for name in _DIRECTIONAL)
+
+    def reverse_coefficients(self, m: int) -> tuple[NDArray[np.float64], ...]:
+        """The direction-dependent coefficients of ``m`` thrusters, defaults filled in.
+
+        Returns
+        -------
+        Tnn_rev, Qnn_rev, Tn3, Tn3_rev, B_visc : (m,) ndarray
+            [N/rps^2], [N m/rps^2], [N/rps^3], [N/rps^3], [N m s/rad] (``Tnn``, ``Qnn``
+            and zeros where not given).
+        """
+        def get(name: str, default: ArrayLike) -> NDArray[np.float64]:
+            value = getattr(self, name)
+            return np.array(per_thruster(default if value is None else value, m))
+        return (get("Tnn_rev", self.Tnn), get("Qnn_rev", self.Qnn), get("Tn3", 0.0),
+                get("Tn3_rev", 0.0), get("B_visc", 0.0))
 
     @property
     def size(self) -> int:
@@ -286,6 +351,9 @@ def thrust(n: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
     ndarray
         Thrust [N].
     """
+    if p.directional:
+        return python(directional_law)(np.asarray(n, dtype=float), p.Tnn, _given(p.Tnn_rev, p.Tnn),
+                                       _given(p.Tn3, 0.0), _given(p.Tn3_rev, 0.0))
     return python(signed_square)(np.asarray(n, dtype=float), p.Tnn)
 
 
@@ -304,7 +372,26 @@ def propeller_torque(n: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
     ndarray
         Load torque [N m].
     """
+    if p.Qnn_rev is not None:
+        return python(directional_law)(np.asarray(n, dtype=float), p.Qnn, p.Qnn_rev, 0.0, 0.0)
     return python(signed_square)(np.asarray(n, dtype=float), p.Qnn)
+
+
+def friction_torque(n: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
+    """Viscous friction torque of the motor ``2 pi B_visc n`` [N m] (0 without
+    ``B_visc``) for speed ``n`` [rps].
+
+    Parameters
+    ----------
+    n : float or (m,) array_like
+        Propeller speed [rps].
+    p : ThrusterParams
+        Thruster parameters.
+    """
+    n = np.asarray(n, dtype=float)
+    if p.B_visc is None:
+        return np.zeros_like(n)
+    return TWO_PI * p.B_visc * n
 
 
 def electrical_power(n: ArrayLike, V: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
@@ -350,6 +437,9 @@ def thruster_rhs(t: float, n: ArrayLike, V: ArrayLike, p: ThrusterParams) -> NDA
     (m,) ndarray
         ``dn/dt`` [rps/s].
     """
+    if p.B_visc is not None:
+        return ((motor_torque(n, V, p) - propeller_torque(n, p) - friction_torque(n, p))
+                / (TWO_PI * p.Jp))
     return (motor_torque(n, V, p) - propeller_torque(n, p)) / (TWO_PI * p.Jp)
 
 
@@ -371,7 +461,11 @@ def steady_voltage(n: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
     ndarray
         Voltage [V].
     """
-    return python(steady_voltage_coef)(np.asarray(n, dtype=float), *voltage_coefficients(p))
+    n = np.asarray(n, dtype=float)
+    k1, k2 = voltage_coefficients(p)
+    if p.directional:
+        k2 = np.where(n >= 0, k2, voltage_coefficient_rev(p))
+    return python(steady_voltage_coef)(n, k1, k2)
 
 
 def voltage_coefficients(p: ThrusterParams) -> tuple[ArrayLike, ArrayLike]:
@@ -387,7 +481,21 @@ def voltage_coefficients(p: ThrusterParams) -> tuple[ArrayLike, ArrayLike]:
     -------
     k1, k2 : float or (m,) ndarray
     """
+    if p.B_visc is not None:  # viscous friction adds Ra (2 pi B n) / Km to the voltage
+        return TWO_PI * p.Km + TWO_PI * p.B_visc * p.Ra / p.Km, p.Ra * p.Qnn / p.Km
     return TWO_PI * p.Km, p.Ra * p.Qnn / p.Km
+
+
+def voltage_coefficient_rev(p: ThrusterParams) -> ArrayLike:
+    """``k2`` of :func:`voltage_coefficients` in reverse, ``Ra Qnn_rev / Km`` [V/rps^2]
+    (``k2`` itself without ``Qnn_rev``).
+
+    Parameters
+    ----------
+    p : ThrusterParams
+        Thruster parameters (scalars or ``(m,)`` arrays).
+    """
+    return p.Ra * _given(p.Qnn_rev, p.Qnn) / p.Km
 
 
 def steady_speed(V: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
@@ -411,6 +519,10 @@ def steady_speed(V: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
         Speed [rps].
     """
     V = np.asarray(V, dtype=float)
+    if p.directional:  # k2 of the direction of V, k1 with friction
+        b, a = voltage_coefficients(p)
+        a = np.where(V >= 0, a, voltage_coefficient_rev(p))
+        return np.sign(V) * 2.0 * np.abs(V) / (b + np.sqrt(b * b + 4.0 * a * np.abs(V)))
     a = p.Ra * p.Qnn / p.Km
     b = TWO_PI * p.Km
     return np.sign(V) * 2.0 * np.abs(V) / (b + np.sqrt(b * b + 4.0 * a * np.abs(V)))
@@ -431,6 +543,18 @@ def thrust_to_speed(T: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
     ndarray
         Speed [rps].
     """
+    if p.directional:  # the cubic of auvctl.rotor.speed_for_thrust_dir, element by element
+        Tnn_rev = _given(p.Tnn_rev, p.Tnn)
+        T, inv_p, inv_n, r_p, r_n = np.broadcast_arrays(
+            np.asarray(T, dtype=float), 1.0 / np.asarray(p.Tnn), 1.0 / np.asarray(Tnn_rev),
+            np.asarray(_given(p.Tn3, 0.0)) / p.Tnn,
+            np.asarray(_given(p.Tn3_rev, 0.0)) / np.asarray(Tnn_rev))
+        out = np.empty(T.shape)
+        flat = out.reshape(-1)
+        for j, args in enumerate(zip(T.ravel(), inv_p.ravel(), inv_n.ravel(), r_p.ravel(),
+                                     r_n.ravel(), strict=True)):
+            flat[j] = python(speed_for_thrust_dir)(*args)
+        return out
     return python(speed_for_thrust_coef)(np.asarray(T, dtype=float), 1.0 / p.Tnn)
 
 
@@ -547,6 +671,8 @@ def rotor_coefficients(
     Km, Jp, Qnn = per_thruster(p.Km, m), per_thruster(p.Jp, m), per_thruster(p.Qnn, m)
     a = Km / (TWO_PI * Jp * Ra)
     b = Km**2 / (Jp * Ra)
+    if p.B_visc is not None:  # viscous friction 2 pi B n adds B / Jp
+        b = b + per_thruster(p.B_visc, m) / Jp
     c = torque_scale * Qnn / (TWO_PI * Jp)
     return a, b, c
 

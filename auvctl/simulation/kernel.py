@@ -50,13 +50,14 @@ from .._jit import jit, jit_inline
 from ..controller import LAW_OUTPUTS, paper_law
 from ..rotor import (
     armature_current_coef,
+    directional_law,
     driver_voltage_coef,
-    rotor_speed,
+    rotor_speed_dir,
     rotor_speed_grid,
     rotor_speed_limited,
-    signed_square,
-    thrust_voltage_coef,
+    thrust_voltage_dir_coef,
     thrust_voltages,
+    thrust_voltages_dir,
 )
 from ..vehicle import VP_M, VP_MINV, VP_SIZE, vehicle_rhs
 
@@ -93,7 +94,11 @@ P_KM2PI = 5  # 2 pi Km: back-EMF per speed [V/rps]
 P_RA = 6  # armature resistance in this condition [Ohm]
 P_SCALE = 7  # s_T, logged as the true thrust scale [-]
 P_IMAX = 8  # the driver's current limit [A], inf for none
-PLANT_FIELDS = 9
+P_C_NEG = 9  # c for n < 0: s_Q Qnn_rev / (2 pi Jp) [1/rps] (P_C for a symmetric propeller)
+P_TGAIN_NEG = 10  # s_T Tnn_rev [N/rps^2] (P_TGAIN for a symmetric propeller)
+P_T3_POS = 11  # s_T Tn3: thrust per n^3 forward [N/rps^3] (0 for the paper's law)
+P_T3_NEG = 12  # s_T Tn3_rev [N/rps^3]
+PLANT_FIELDS = 13
 
 # -- allocation data (rows of ``alloc``, each (m,)) ------------------------------------------
 A_LB = 0  # lower thrust bound [N]
@@ -103,7 +108,11 @@ A_INV_E_TNN = 3  # 1 / (e Tnn), 0 for a failed thruster [1/(N rps^-2)]
 A_K1 = 4  # 2 pi Km [V/rps]
 A_K2 = 5  # Ra Qnn / Km [V/rps^2]
 A_VCAP = 6  # voltage limit min(V_limit, V_max) of the thruster's drive, 0 if failed [V]
-ALLOC_FIELDS = 7
+A_INV_E_TNN_NEG = 7  # 1 / (e Tnn_rev), 0 for a failed thruster
+A_R_POS = 8  # Tn3 / Tnn [1/rps] (0 for the paper's law)
+A_R_NEG = 9  # Tn3_rev / Tnn_rev [1/rps]
+A_K2_NEG = 10  # Ra Qnn_rev / Km [V/rps^2]
+ALLOC_FIELDS = 11
 
 # -- run flags ------------------------------------------------------------------------------
 #: The controller is the paper's (compute tau_d in the kernel) ...
@@ -155,7 +164,9 @@ def log_columns(m: int) -> dict[str, slice]:
 
 def plant_row(*, a: np.ndarray, b: np.ndarray, c: np.ndarray, jammed: np.ndarray,
               thrust_gain: np.ndarray, Km2pi: np.ndarray, Ra: np.ndarray,
-              thrust_scale: np.ndarray, I_max: np.ndarray) -> np.ndarray:
+              thrust_scale: np.ndarray, I_max: np.ndarray, c_neg: np.ndarray | None = None,
+              thrust_gain_neg: np.ndarray | None = None, thrust3: np.ndarray | None = None,
+              thrust3_neg: np.ndarray | None = None) -> np.ndarray:
     """One epoch's plant (a row of the ``plant`` table), from per-thruster arrays.
 
     Parameters
@@ -175,21 +186,31 @@ def plant_row(*, a: np.ndarray, b: np.ndarray, c: np.ndarray, jammed: np.ndarray
         ``s_T`` [-].
     I_max : (m,) ndarray
         The driver's current limit [A], ``inf`` for none.
+    c_neg, thrust_gain_neg : (m,) ndarray, optional
+        ``c`` and ``s_T Tnn`` for negative speed; default ``c`` and ``thrust_gain``.
+    thrust3, thrust3_neg : (m,) ndarray, optional
+        ``s_T Tn3`` forward and reverse [N/rps^3]; default 0.
 
     Returns
     -------
-    (9, m) ndarray
+    (13, m) ndarray
     """
     row = np.empty((PLANT_FIELDS, np.size(a)))
     row[P_A], row[P_B], row[P_C] = a, b, c
     row[P_JAM] = np.asarray(jammed, dtype=bool).astype(float)
     row[P_TGAIN], row[P_KM2PI], row[P_RA], row[P_SCALE] = thrust_gain, Km2pi, Ra, thrust_scale
     row[P_IMAX] = I_max
+    row[P_C_NEG] = c if c_neg is None else c_neg
+    row[P_TGAIN_NEG] = thrust_gain if thrust_gain_neg is None else thrust_gain_neg
+    row[P_T3_POS] = 0.0 if thrust3 is None else thrust3
+    row[P_T3_NEG] = 0.0 if thrust3_neg is None else thrust3_neg
     return row
 
 
 def allocation_data(*, lb: np.ndarray, ub: np.ndarray, inv_e_Tnn: np.ndarray, k1: np.ndarray,
-                    k2: np.ndarray, V_cap: np.ndarray) -> np.ndarray:
+                    k2: np.ndarray, V_cap: np.ndarray, inv_e_Tnn_neg: np.ndarray | None = None,
+                    r_pos: np.ndarray | None = None, r_neg: np.ndarray | None = None,
+                    k2_neg: np.ndarray | None = None) -> np.ndarray:
     """The ``alloc`` rows of :func:`linear_allocation` for one health state.
 
     Parameters
@@ -198,15 +219,23 @@ def allocation_data(*, lb: np.ndarray, ub: np.ndarray, inv_e_Tnn: np.ndarray, k1
         Thrust bounds [N] (both 0 for a failed thruster).
     inv_e_Tnn, k1, k2, V_cap : (m,) ndarray
         The voltage map (:meth:`auvctl.allocation.AllocationSetup.voltage_map`).
+    inv_e_Tnn_neg, r_pos, r_neg, k2_neg : (m,) ndarray, optional
+        Its reverse and cubic coefficients
+        (:meth:`auvctl.allocation.AllocationSetup.voltage_map_directional`); default the
+        symmetric map (``inv_e_Tnn``, 0, 0, ``k2``).
 
     Returns
     -------
-    (7, m) ndarray
+    (11, m) ndarray
     """
     data = np.empty((ALLOC_FIELDS, np.size(ub)))
     data[A_LB], data[A_UB] = lb, ub
     data[A_INV_UB] = np.where(ub > 0, 1.0 / np.where(ub > 0, ub, 1.0), 0.0)
     data[A_INV_E_TNN], data[A_K1], data[A_K2], data[A_VCAP] = inv_e_Tnn, k1, k2, V_cap
+    data[A_INV_E_TNN_NEG] = inv_e_Tnn if inv_e_Tnn_neg is None else inv_e_Tnn_neg
+    data[A_R_POS] = 0.0 if r_pos is None else r_pos
+    data[A_R_NEG] = 0.0 if r_neg is None else r_neg
+    data[A_K2_NEG] = k2 if k2_neg is None else k2_neg
     return data
 
 
@@ -216,8 +245,10 @@ def allocation_data(*, lb: np.ndarray, ub: np.ndarray, inv_e_Tnn: np.ndarray, k1
 @jit
 def _voltages(thrust: np.ndarray, alloc: np.ndarray, voltage: np.ndarray) -> None:
     for i in range(thrust.shape[0]):
-        voltage[i] = thrust_voltage_coef(thrust[i], alloc[A_INV_E_TNN, i], alloc[A_K1, i],
-                                         alloc[A_K2, i], alloc[A_VCAP, i])
+        voltage[i] = thrust_voltage_dir_coef(
+            thrust[i], alloc[A_INV_E_TNN, i], alloc[A_INV_E_TNN_NEG, i], alloc[A_R_POS, i],
+            alloc[A_R_NEG, i], alloc[A_K1, i], alloc[A_K2, i], alloc[A_K2_NEG, i],
+            alloc[A_VCAP, i])
 
 
 @jit
@@ -228,7 +259,7 @@ def linear_allocation(tau: np.ndarray, G: np.ndarray, alloc: np.ndarray, scale: 
     ``T = G tau``; with ``scale`` all thrusts shrink by one factor so that the largest
     reaches its bound (method ``"pinv-scaled"``); then each is clipped to ``[lb, ub]`` (what
     :meth:`auvctl.allocation.Allocator.allocate` does for every method). The voltage is the
-    allocators' map (:func:`auvctl.rotor.thrust_voltage_coef`).
+    allocators' map (:func:`auvctl.rotor.thrust_voltage_dir_coef`).
 
     Parameters
     ----------
@@ -236,7 +267,7 @@ def linear_allocation(tau: np.ndarray, G: np.ndarray, alloc: np.ndarray, scale: 
         Demand [N, N m].
     G : (m, 6) ndarray
         Allocation gain for the current health state (zero rows for failed thrusters).
-    alloc : (7, m) ndarray
+    alloc : (11, m) ndarray
         Bounds and voltage-map coefficients (rows ``A_*``).
     scale : bool
         Scale instead of only clipping.
@@ -265,6 +296,14 @@ def linear_allocation(tau: np.ndarray, G: np.ndarray, alloc: np.ndarray, scale: 
 # ---------------------------------------------------------------------------------------
 # The plant over one piece of a control interval
 # ---------------------------------------------------------------------------------------
+@jit_inline
+def _thrust(n: float, plant: np.ndarray, e: int, i: int) -> float:
+    """Delivered thrust [N] of thruster ``i`` at speed ``n`` (epoch ``e``):
+    :func:`auvctl.rotor.directional_law` (``s_T Tnn |n| n`` for a symmetric propeller)."""
+    return directional_law(n, plant[e, P_TGAIN, i], plant[e, P_TGAIN_NEG, i],
+                           plant[e, P_T3_POS, i], plant[e, P_T3_NEG, i])
+
+
 @jit
 def _thrust_to_tau(n: np.ndarray, plant: np.ndarray, e: int, Bm: np.ndarray,
                    tau: np.ndarray) -> None:
@@ -272,7 +311,7 @@ def _thrust_to_tau(n: np.ndarray, plant: np.ndarray, e: int, Bm: np.ndarray,
     for j in range(6):
         tau[j] = 0.0
     for i in range(m):
-        T = signed_square(n[i], plant[e, P_TGAIN, i])
+        T = _thrust(n[i], plant, e, i)
         for j in range(6):
             tau[j] += Bm[j, i] * T
 
@@ -290,8 +329,8 @@ def _rotor_nodes(n0: np.ndarray, V: np.ndarray, t: float, plant: np.ndarray, e: 
             if plant[e, P_JAM, i] != 0.0:
                 nn[i] = 0.0
             else:
-                nn[i] = rotor_speed(n0[i], V[i], t, plant[e, P_A, i], plant[e, P_B, i],
-                                    plant[e, P_C, i])
+                nn[i] = rotor_speed_dir(n0[i], V[i], t, plant[e, P_A, i], plant[e, P_B, i],
+                                        plant[e, P_C, i], plant[e, P_C_NEG, i])
             Va = V[i]
         else:
             if plant[e, P_JAM, i] != 0.0:
@@ -338,7 +377,7 @@ def advance_piece(y: np.ndarray, n: np.ndarray, V: np.ndarray, dt: float, steps:
         Length of the piece [s].
     steps : int
         RK4 steps.
-    plant : (n_epochs, 9, m) ndarray
+    plant : (n_epochs, 13, m) ndarray
         Plant table; row ``e`` is used.
     e : int
         Epoch (true condition) of this piece.
@@ -495,7 +534,7 @@ def _log_state(log: np.ndarray, k: int, y: np.ndarray, n: np.ndarray, V_prev: np
         log[k, c_deliv + j] = 0.0
     for i in range(m):
         log[k, c_n + i] = n[i]
-        T = signed_square(n[i], plant[e, P_TGAIN, i])
+        T = _thrust(n[i], plant, e, i)
         log[k, c_thrust + i] = T
         for j in range(6):
             log[k, c_deliv + j] += Bm[j, i] * T
@@ -651,6 +690,8 @@ def warm_up() -> None:
     paper_law(np.zeros(12), np.zeros(6), np.ones(6), np.empty(LAW_OUTPUTS))
     ones = np.ones(m)
     thrust_voltages(np.zeros((1, m)), ones, ones, ones, ones, np.empty((1, m)))
+    thrust_voltages_dir(np.zeros((1, m)), ones, ones, ones, ones, ones, ones, ones, ones,
+                        np.empty((1, m)))
     rotor_speed_grid(ones, ones, np.zeros(2), ones, ones, ones, np.empty((m, 2)))
 
 
