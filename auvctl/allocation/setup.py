@@ -21,8 +21,8 @@ from numpy.typing import NDArray
 from .._linalg import range_and_left_null
 from ..exceptions import AllocationError, InputError
 from ..health import ThrusterHealth
-from ..rotor import thrust_voltages
-from ..thruster import per_thruster, voltage_coefficients
+from ..rotor import thrust_voltages, thrust_voltages_dir
+from ..thruster import per_thruster, voltage_coefficient_rev, voltage_coefficients
 from .problem import AllocationProblem
 
 __all__ = ["AllocationSetup", "MET_TOL", "RANGE_TOL", "SAT_TOL", "NEGLIGIBLE_BOUND"]
@@ -160,6 +160,11 @@ class AllocationSetup:
             self._k1 = np.array(per_thruster(k1, m))
             self._k2 = np.array(per_thruster(k2, m))
             self._V_cap = np.where(self.working, V_limit, 0.0)
+            self._directional = p.directional  # coefficients per direction: the cubic map
+            Tnn_rev, Qnn_rev, Tn3, Tn3_rev, _ = p.reverse_coefficients(m)
+            self._inv_e_Tnn_rev = np.where(self.working, 1.0 / (e1 * Tnn_rev), 0.0)
+            self._r = (Tn3 / Tnn, Tn3_rev / Tnn_rev)
+            self._k2_rev = np.array(per_thruster(voltage_coefficient_rev(p), m))
         # A working actuator within SAT_TOL of its range magnitude from a bound is at it.
         band = SAT_TOL * reach
         self._sat_band = band
@@ -187,6 +192,9 @@ class AllocationSetup:
         T = np.asarray(thrust, dtype=float)
         rows = np.ascontiguousarray(T.reshape(-1, T.shape[-1]))
         out = np.empty_like(rows)
+        if self._directional:
+            thrust_voltages_dir(rows, *self.voltage_map_directional(), out)
+            return out.reshape(T.shape)
         thrust_voltages(rows, self._inv_e_Tnn, self._k1, self._k2, self._V_cap, out)
         return out.reshape(T.shape)
 
@@ -209,6 +217,28 @@ class AllocationSetup:
         if not self.has_voltage:
             raise self._no_voltage()
         return self._inv_e_Tnn, self._k1, self._k2, self._V_cap
+
+    def voltage_map_directional(self) -> tuple[NDArray[np.float64], ...]:
+        """The voltage map with its coefficients per direction (a thruster whose propeller
+        is not symmetric), for the compiled closed loop.
+
+        Returns
+        -------
+        inv_pos, inv_neg, r_pos, r_neg, k1, k2_pos, k2_neg, V_cap : (m,) ndarray
+            The arguments of :func:`auvctl.rotor.thrust_voltage_dir_coef`: ``1 / (e Tnn)``
+            forward and reverse (0 if failed), ``Tn3 / Tnn`` forward and reverse [1/rps],
+            ``k1`` [V/rps], ``Ra Qnn / Km`` forward and reverse [V/rps^2], ``V_cap`` [V].
+            For a symmetric thruster they reduce to :meth:`voltage_map`.
+
+        Raises
+        ------
+        AllocationError
+            For a raw problem, which has no thruster model.
+        """
+        if not self.has_voltage:
+            raise self._no_voltage()
+        return (self._inv_e_Tnn, self._inv_e_Tnn_rev, self._r[0], self._r[1], self._k1,
+                self._k2, self._k2_rev, self._V_cap)
 
     def statuses(self, taus: NDArray[np.float64],
                  residuals: NDArray[np.float64]) -> NDArray[np.str_]:

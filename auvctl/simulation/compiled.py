@@ -24,13 +24,16 @@ __all__ = ["loop_compiled"]
 def _plant_row(plant: Plant) -> NDArray:
     return kernel.plant_row(a=plant.a, b=plant.b, c=plant.c, jammed=plant.jammed,
                             thrust_gain=plant.thrust_gain, Km2pi=plant.k_emf, Ra=plant.Ra,
-                            thrust_scale=plant.condition.thrust_scale, I_max=plant.I_max)
+                            thrust_scale=plant.condition.thrust_scale, I_max=plant.I_max,
+                            c_neg=plant.c_neg, thrust_gain_neg=plant.thrust_gain_neg,
+                            thrust3=plant.thrust3, thrust3_neg=plant.thrust3_neg)
 
 
 def _allocation_data(setup: AllocationSetup) -> NDArray:
-    inv_e_Tnn, k1, k2, V_cap = setup.voltage_map()
+    inv_e_Tnn, inv_neg, r_pos, r_neg, k1, k2, k2_neg, V_cap = setup.voltage_map_directional()
     return kernel.allocation_data(lb=setup.lb, ub=setup.ub, inv_e_Tnn=inv_e_Tnn, k1=k1, k2=k2,
-                                  V_cap=V_cap)
+                                  V_cap=V_cap, inv_e_Tnn_neg=inv_neg, r_pos=r_pos,
+                                  r_neg=r_neg, k2_neg=k2_neg)
 
 
 def loop_compiled(run: Run, y: list[float], n: NDArray

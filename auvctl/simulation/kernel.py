@@ -68,7 +68,7 @@ MODEL_SOURCES = ("kinematics.py", "rotor.py", "vehicle.py", "controller.py")
 #: SHA-256 of the sources of :data:`MODEL_SOURCES` (:func:`auvctl._jit.source_digest`),
 #: which the loop below compiles in (see the module docstring);
 #: ``tests/test_simulation_kernel.py`` says when it no longer matches.
-PRIMITIVES_SHA256 = "5b579f8f91465b6d9b0d1d837a4938d3ccfeef6993133e75db5e6428426bdd96"
+PRIMITIVES_SHA256 = "b1e09c8a4b2881f0deaafbb01305d58abc08100433516f63b12212c4027e8955"
 
 __all__ = [
     "PRIMITIVES_SHA256",

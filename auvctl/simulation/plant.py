@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._jit import python
 from ..allocation import Allocator
 from ..controller import Controller
 from ..exceptions import AllocationError, InputError, SimulationError
@@ -26,11 +27,13 @@ from ..faults import ThrusterCondition
 from ..guidance import Guidance
 from ..health import HealthEstimator
 from ..params import Vehicle
+from ..rotor import directional_law
 from ..thruster import (
     TWO_PI,
     armature_current,
     current_limited_voltage,
     electrical_power,
+    friction_torque,
     motor_torque,
     per_thruster,
     propeller_torque,
@@ -88,6 +91,18 @@ class Plant:
         self.Ra = np.array(per_thruster(self.params_R.Ra, m))
         self.I_max = p.current_limit(m)
         self._limited = p.I_max is not None
+        # A propeller with coefficients per direction (an identified thruster): the reverse
+        # and cubic coefficients; for the paper's symmetric one they repeat the forward ones.
+        Tnn_rev, Qnn_rev, Tn3, Tn3_rev, _ = p.reverse_coefficients(m)
+        self.directional = p.directional
+        if self.directional:
+            self.c_neg = self.c * Qnn_rev / per_thruster(p.Qnn, m)
+            self.thrust_gain_neg = condition.thrust_scale * Tnn_rev
+            self.thrust3 = condition.thrust_scale * Tn3
+            self.thrust3_neg = condition.thrust_scale * Tn3_rev
+        else:
+            self.c_neg, self.thrust_gain_neg = self.c, self.thrust_gain
+            self.thrust3 = self.thrust3_neg = np.zeros(m)
 
     def applied_voltage(self, n: NDArray, V: NDArray) -> NDArray:
         """Voltage the driver applies [V] for the demand ``V`` [V] at speeds ``n`` [rps]:
@@ -99,6 +114,11 @@ class Plant:
     def thrust(self, n: NDArray) -> NDArray:
         """Delivered thrust [N] for speeds ``n`` ((m,) or (m, k))."""
         g = self.thrust_gain if n.ndim == 1 else self.thrust_gain[:, None]
+        if self.directional:
+            def col(x: NDArray) -> NDArray:
+                return x if n.ndim == 1 else x[:, None]
+            return python(directional_law)(n, g, col(self.thrust_gain_neg), col(self.thrust3),
+                                           col(self.thrust3_neg))
         return g * np.abs(n) * n
 
     def current(self, n: NDArray, V: NDArray) -> NDArray:
@@ -116,8 +136,10 @@ class Plant:
         """Rotor acceleration ``dn/dt`` [rps/s] (paper Eq. 11, 0 for a jammed rotor) for
         speeds ``n`` [rps] and voltages ``V`` [V], ``(m,)``."""
         Va = self.applied_voltage(n, V)
-        ndot = (motor_torque(n, Va, self.params_R)
-                - self.torque_scale * propeller_torque(n, self.params)) / self.two_pi_Jp
+        load = self.torque_scale * propeller_torque(n, self.params)
+        if self.params.B_visc is not None:
+            load = load + friction_torque(n, self.params)
+        ndot = (motor_torque(n, Va, self.params_R) - load) / self.two_pi_Jp
         return np.where(self.jammed, 0.0, ndot)
 
     def delivered_thrust(self, n: NDArray) -> NDArray:
