@@ -20,7 +20,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .config import TableReader, builtin_names, read_toml, resolve_file
-from .exceptions import ParameterError
+from .exceptions import InputError, ParameterError
+from .identification import (
+    ThrusterModel,
+    duty_to_pwm,
+    load_thruster_model,
+)
 from .mass import added_mass_matrix, rigid_body_mass_matrix
 from .thruster import ThrusterParams
 
@@ -109,6 +114,13 @@ class Vehicle:
         DC-motor + propeller parameters, one value per thruster (``(m,)`` arrays).
     description : str
         Free text.
+    thruster_model : ThrusterModel or None
+        The identified thruster (ESC, motor, propeller; :mod:`auvctl.identification`) whose
+        physics ``thruster_params`` carries, for a vehicle file with
+        ``[thruster_model] file = ...``; ``None`` for the paper's voltage-driven thrusters.
+        With it the commands are PWM [us] (:meth:`pwm_commands`).
+    supply_V : float or None
+        Supply voltage of the ESCs [V] (with ``thruster_model``).
     """
 
     name: str
@@ -125,6 +137,42 @@ class Vehicle:
     thrusters: tuple[Thruster, ...]
     thruster_params: ThrusterParams
     description: str = field(default="")
+    thruster_model: ThrusterModel | None = None
+    supply_V: float | None = None
+
+    @property
+    def has_esc(self) -> bool:
+        """Whether the thrusters are ESC-driven identified ones, commanded in PWM."""
+        return self.thruster_model is not None
+
+    def pwm_commands(self, voltage: ArrayLike) -> NDArray[np.float64]:
+        """PWM commands [us] that make the ESCs apply the motor voltages ``voltage`` [V].
+
+        The duty cycle ``voltage / supply_V`` through the inverse of the ESC's duty curve
+        (:func:`auvctl.identification.duty_to_pwm`): 0 V is the neutral command (1500 us
+        for the T200), any other voltage a command outside the dead band on its side.
+
+        Parameters
+        ----------
+        voltage : array_like
+            Signed motor voltages [V], any shape.
+
+        Returns
+        -------
+        ndarray
+            Commands [us], the shape of ``voltage``.
+
+        Raises
+        ------
+        InputError
+            If the vehicle's thrusters have no ESC model.
+        """
+        if self.thruster_model is None:
+            raise InputError(
+                f"vehicle {self.name!r}: PWM commands need an identified thruster with an ESC "
+                "model ([thruster_model] file = ...); its thrusters are voltage-driven")
+        return duty_to_pwm(self.thruster_model.esc,
+                           np.asarray(voltage, dtype=float) / self.supply_V)
 
     @property
     def weight(self) -> float:
@@ -218,6 +266,47 @@ def load_vehicle(name_or_path: str | Path = "paper-auv") -> Vehicle:
     return parse_vehicle(read_toml(path), source_name=path.name)
 
 
+#: Coulomb friction below this fraction of the stall torque at the supply voltage is left
+#: out of the closed-loop plant (whose rotor solution has no stiction region).
+_COULOMB_NEGLIGIBLE = 1e-9
+
+
+def _identified_thrusters(tm: TableReader, source_name: str
+                          ) -> tuple[ThrusterModel, float, dict]:
+    """``[thruster_model]`` naming an identified thruster file: the model, the supply voltage
+    and the :class:`ThrusterParams` fields it gives (``"defaults"``: the shared ones)."""
+    model = load_thruster_model(tm.string("file"))
+    fitted = model.fitted_supply_V
+    supply_V = tm.number("supply_V", positive=True, minimum=MIN_POSITIVE)
+    # Outside the fitted supply range the model extrapolates (its leave-one-voltage-out
+    # errors at the outer voltages are already the largest): refused, not warned, so a
+    # number that looks measured never comes from an extrapolation.
+    if fitted and not min(fitted) <= supply_V <= max(fitted):
+        raise tm.error("supply_V", f"a supply voltage within the range the thruster model "
+                       f"{model.name!r} was fitted to, {min(fitted):g} to {max(fitted):g} V",
+                       supply_V)
+    Jp = tm.number("Jp", positive=True, minimum=MIN_POSITIVE)
+    esc, motor, prop = model.esc, model.motor, model.propeller
+    if esc.duty_gain_fwd != esc.duty_gain_rev:
+        raise tm.error("file", "a thruster whose ESC reaches the same duty at full forward "
+                       "and full reverse command (the plant's voltage limit is symmetric)",
+                       f"duty gains {esc.duty_gain_fwd:g} and {esc.duty_gain_rev:g}")
+    Ra, Km = motor.resistance_ohm, motor.torque_constant_Nm_per_A
+    stall = Km * esc.duty_gain_fwd * supply_V / Ra
+    if motor.coulomb_friction_Nm > _COULOMB_NEGLIGIBLE * stall:
+        raise tm.error("file", f"a thruster model whose Coulomb friction is negligible "
+                       f"(below {_COULOMB_NEGLIGIBLE:g} of the stall torque {stall:.3g} N m; "
+                       "the closed-loop rotor has no stiction region)",
+                       f"{motor.coulomb_friction_Nm:.3g} N m")
+    defaults = {"Ra": Ra, "Km": Km, "Jp": Jp, "Tnn": prop.thrust_fwd_N_per_rps2,
+                "Qnn": prop.torque_fwd_Nm_per_rps2, "V_max": esc.duty_gain_fwd * supply_V}
+    return model, supply_V, {
+        "defaults": defaults,
+        "Tnn_rev": prop.thrust_rev_N_per_rps2, "Qnn_rev": prop.torque_rev_Nm_per_rps2,
+        "Tn3": prop.thrust_speed_fwd_N_per_rps3, "Tn3_rev": prop.thrust_speed_rev_N_per_rps3,
+        "B_visc": motor.viscous_friction_Nm_s_per_rad}
+
+
 def parse_vehicle(data: dict, source_name: str = "<vehicle>") -> Vehicle:
     """Build a :class:`Vehicle` from an already-parsed TOML document.
 
@@ -257,9 +346,17 @@ def parse_vehicle(data: dict, source_name: str = "<vehicle>") -> Vehicle:
     hy.finish()
 
     tm = top.table("thruster_model")
-    defaults = {k: tm.number(k, positive=True, minimum=MIN_POSITIVE) for k in _THRUSTER_MODEL_KEYS}
-    # The driver's current limit [A] (ThrusterParams.I_max): optional, none by default.
-    I_max_default = tm.number("I_max", None, positive=True, minimum=MIN_POSITIVE)
+    identified = None
+    if tm.has("file"):  # an identified thruster (auvctl/data/thrusters) at a supply voltage
+        identified, supply_V, directional = _identified_thrusters(tm, source_name)
+        defaults = directional.pop("defaults")
+        I_max_default = None
+    else:
+        supply_V, directional = None, {}
+        defaults = {k: tm.number(k, positive=True, minimum=MIN_POSITIVE)
+                    for k in _THRUSTER_MODEL_KEYS}
+        # The driver's current limit [A] (ThrusterParams.I_max): optional, none by default.
+        I_max_default = tm.number("I_max", None, positive=True, minimum=MIN_POSITIVE)
     tm.finish()
 
     entries = top.tables("thrusters")
@@ -279,9 +376,10 @@ def parse_vehicle(data: dict, source_name: str = "<vehicle>") -> Vehicle:
         if length < 1e-9:
             raise entry.error("direction", "a non-zero vector", direction.tolist())
         for k in _THRUSTER_MODEL_KEYS:  # optional per-thruster override of [thruster_model]
-            per_thruster[k].append(entry.number(k, defaults[k], positive=True,
-                                                 minimum=MIN_POSITIVE))
-        I_max.append(entry.number("I_max", I_max_default, positive=True, minimum=MIN_POSITIVE))
+            per_thruster[k].append(defaults[k] if identified else entry.number(
+                k, defaults[k], positive=True, minimum=MIN_POSITIVE))
+        I_max.append(None if identified else entry.number(
+            "I_max", I_max_default, positive=True, minimum=MIN_POSITIVE))
         # Optional thrust caps [N] (asymmetric bounds: forward larger than reverse).
         t_min = entry.number("thrust_min_N", -np.inf, maximum=0.0)
         t_max = entry.number("thrust_max_N", np.inf, minimum=0.0)
@@ -309,7 +407,10 @@ def parse_vehicle(data: dict, source_name: str = "<vehicle>") -> Vehicle:
         thruster_params=ThrusterParams(
             **{k: np.array(v) for k, v in per_thruster.items()},
             I_max=None if all(i is None for i in I_max)
-            else np.array([np.inf if i is None else i for i in I_max])),
+            else np.array([np.inf if i is None else i for i in I_max]),
+            **{k: np.full(len(thrusters), v) for k, v in directional.items()}),
+        thruster_model=identified,
+        supply_V=supply_V,
     )
     M = rigid_body_mass_matrix(mass, inertia, r_G) + added_mass_matrix(added_mass)
     eig = np.linalg.eigvalsh(M)

@@ -612,13 +612,16 @@ def thrust_bounds(
     Returns
     -------
     T_min, T_max : (m,) ndarray
-        Lower and upper thrust bounds [N]; symmetric because the model is odd in ``n``.
+        Lower and upper thrust bounds [N]; symmetric because the model is odd in ``n``,
+        except for a propeller with coefficients per direction.
     """
     V_limit = per_thruster(p.V_max if V_limit is None else V_limit, p.size)
     if np.any(V_limit < 0) or not np.all(np.isfinite(V_limit)):
         raise InputError(f"V_limit [V]: expected non-negative finite values, got "
                          f"{V_limit.tolist()}")
     T_max = voltage_to_thrust(V_limit, p) * np.ones(p.size)
+    if p.directional:  # a propeller weaker (or stronger) in reverse: its own reverse bound
+        return voltage_to_thrust(-V_limit, p) * np.ones(p.size), T_max
     return -T_max, T_max
 
 

@@ -34,7 +34,8 @@ from ..exceptions import InputError, ParameterError
 from ..thruster import TWO_PI
 
 __all__ = ["EscParams", "MotorParams", "PropellerParams", "ThrusterModel", "SteadyState",
-           "duty_cycle", "steady_state", "bench_curve", "pwm_to_thrust", "thrust_to_pwm",
+           "duty_cycle", "duty_to_pwm", "steady_state", "bench_curve", "pwm_to_thrust",
+           "thrust_to_pwm",
            "thrust_limits", "BENCH_PWM_US"]
 
 #: The bench's command grid: 1100 to 1900 us in 4 us steps (201 commands).
@@ -434,9 +435,38 @@ def thrust_to_pwm(model: ThrusterModel, thrust_N: ArrayLike,
     torque = kQ * n * n + TWO_PI * m.viscous_friction_Nm_s_per_rad * n + m.coulomb_friction_Nm
     V_m = Ra * torque / Km + TWO_PI * Km * n
     g = _side(forward, esc.duty_gain_fwd, esc.duty_gain_rev)
+    return np.where(T == 0, esc.neutral_us,
+                    duty_to_pwm(esc, np.sign(T) * np.minimum(V_m / V_s, g)))
+
+
+def duty_to_pwm(esc: EscParams, duty: ArrayLike) -> NDArray[np.float64]:
+    """Command [us] for a signed duty cycle: the inverse of :func:`duty_cycle`.
+
+    Duty 0 gives the neutral command; a duty of either sign the command just outside the
+    dead band on its side (``x = 0``) up to full command at the duty gain, solving
+    ``x + q x (1 - x) = |d| / g`` for ``x`` in ``[0, 1]``. Duties beyond the gain give
+    full command.
+
+    Parameters
+    ----------
+    esc : EscParams
+        The ESC.
+    duty : array_like
+        Signed duty cycles [-] (``motor voltage / supply voltage``).
+
+    Returns
+    -------
+    ndarray
+        Commands [us].
+    """
+    d = np.asarray(duty, dtype=float)
+    if not np.all(np.isfinite(d)):
+        raise InputError("duty: expected finite duty cycles")
+    forward = d > 0
+    g = _side(forward, esc.duty_gain_fwd, esc.duty_gain_rev)
     q = _side(forward, esc.duty_curvature_fwd, esc.duty_curvature_rev)
-    r = np.clip(V_m / V_s / g, 0.0, 1.0)  # x + q x (1 - x) = r, solved for x in [0, 1]
+    r = np.clip(np.abs(d) / g, 0.0, 1.0)  # x + q x (1 - x) = r, solved for x in [0, 1]
     x = 2.0 * r / ((1.0 + q) + np.sqrt(np.maximum((1.0 + q) ** 2 - 4.0 * q * r, 0.0)))
     db = _side(forward, esc.dead_band_fwd_us, esc.dead_band_rev_us)
     offset = db + np.clip(x, 0.0, 1.0) * (esc.span_us - db)
-    return np.where(T == 0, esc.neutral_us, esc.neutral_us + np.sign(T) * offset)
+    return np.where(d == 0, esc.neutral_us, esc.neutral_us + np.sign(d) * offset)
