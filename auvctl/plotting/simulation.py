@@ -20,7 +20,8 @@ import numpy as np
 from ..simulation.result import FaultRecord, SimulationResult
 from ._style import THRUSTER_COLORS, style
 
-__all__ = ["path_plot", "plan_plot", "thrust_plot", "error_plot", "error_comparison_plot"]
+__all__ = ["path_plot", "plan_plot", "thrust_plot", "pwm_plot", "error_plot",
+           "error_comparison_plot"]
 
 _DOF_LABELS = (
     ("x error [m]", "m"), ("y error [m]", "m"), ("z error [m]", "m"),
@@ -329,4 +330,57 @@ def error_comparison_plot(results: Mapping[str, SimulationResult],
         axes[-1].set_xlabel("time t [s]")
         fig.suptitle(f"Tracking errors compared: {first.metadata.get('scenario', '')}",
                      fontsize=10)
+    return fig
+
+
+def pwm_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.Figure:
+    """The PWM command sent to each ESC against time (a vehicle with identified thrusters).
+
+    Two panels, the horizontal and the vertical thrusters of an eight-thruster vehicle (or
+    the first and second half of the thrusters), each command a line in its thruster's
+    colour; the neutral command 1500 us dotted. Full command is 1100 and 1900 us; the
+    axis is zoomed to the commands used (with the neutral line inside).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A closed-loop run with :attr:`~SimulationResult.pwm` commands.
+    fig : matplotlib.figure.Figure, optional
+        Figure to draw on; a new one (7.5 x 4.5 in) if omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Raises
+    ------
+    InputError
+        If the run has no PWM commands (voltage-driven thrusters).
+    """
+    from ..exceptions import InputError
+
+    if not result.pwm.size:
+        raise InputError(f"pwm plot: the run of {result.vehicle or 'this vehicle'} has no PWM "
+                         "commands (its thrusters are voltage-driven, not ESC-driven)")
+    names = result.thruster_names
+    m = len(names)
+    half = (m + 1) // 2
+    groups = [range(0, half), range(half, m)] if m > 1 else [range(0, m)]
+    with style():
+        if fig is None:
+            fig = plt.figure(figsize=(7.5, 4.5), layout="constrained")
+        axes = np.atleast_1d(fig.subplots(len(groups), 1, sharex=True))
+        lo = min(float(result.pwm.min()), 1500.0)
+        hi = max(float(result.pwm.max()), 1500.0)
+        pad = max(0.08 * (hi - lo), 5.0)
+        for ax, group in zip(axes, groups, strict=True):
+            for i in group:
+                ax.plot(result.t, result.pwm[:, i], color=THRUSTER_COLORS[i % len(
+                    THRUSTER_COLORS)], lw=1.2, label=names[i])
+            ax.axhline(1500.0, color="0.4", ls=":", lw=0.9, label="neutral 1500 us")
+            ax.set_ylim(lo - pad, hi + pad)
+            ax.set_ylabel("PWM command [us]")
+            ax.legend(loc="upper right", fontsize=8, ncol=5)
+        axes[0].set_title(f"ESC commands, {result.vehicle}", fontsize=10, loc="left")
+        axes[-1].set_xlabel("time t [s]")
     return fig

@@ -317,5 +317,6 @@ def simulate(
         waypoints=getattr(path, "waypoints", np.zeros((0, 3))),
         health_estimator=type(estimator).__name__, wall_time_s=wall,
         completed=stopped is None, stop_reason="" if stopped is None else stopped[1],
-        metadata=meta)
+        metadata=meta,
+        pwm=vehicle.pwm_commands(rec["voltage"]) if vehicle.has_esc else np.zeros((0, m)))
     return replace(result, warnings=tuple(run_warnings(result)))

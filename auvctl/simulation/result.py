@@ -247,6 +247,10 @@ class SimulationResult:
         Free JSON-able extras, not read by auvctl: the scenario (name, file, overrides,
         allocator options) and the run's inputs as given (gains, path, integrator, control
         rate, duration, ocean current).
+    pwm : (K, m) ndarray, or empty
+        The PWM command sent to each ESC [us] (held like ``voltage``, whose duty cycle it
+        encodes: :meth:`auvctl.params.Vehicle.pwm_commands`), for a vehicle with identified
+        ESC-driven thrusters; shape ``(0, m)`` for the paper's voltage-driven ones.
     """
 
     t: NDArray[np.float64]
@@ -281,6 +285,7 @@ class SimulationResult:
     stop_reason: str = ""
     warnings: tuple[str, ...] = ()
     metadata: dict[str, Any] = field(default_factory=dict)
+    pwm: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)))
 
     def __post_init__(self) -> None:
         m = self.n.shape[1] if self.n.ndim == 2 else 0
@@ -298,6 +303,13 @@ class SimulationResult:
         object.__setattr__(self, "waypoints",
                            np.asarray(self.waypoints, dtype=float).reshape(-1, 3))
         object.__setattr__(self, "faults", tuple(self.faults))
+        pwm = np.asarray(self.pwm, dtype=float)
+        if pwm.size == 0:
+            pwm = np.zeros((0, m))
+        elif pwm.shape != self.n.shape:
+            raise InputError(f"pwm: expected one command per thruster and instant, shape "
+                             f"{self.n.shape}, or none; got shape {pwm.shape}")
+        object.__setattr__(self, "pwm", pwm)
         object.__setattr__(self, "warnings", tuple(str(w) for w in self.warnings))
 
     def __repr__(self) -> str:
@@ -323,7 +335,8 @@ class SimulationResult:
         kinds : str or tuple of str, default ("path", "plan", "error", "thrust")
             Which figures: ``"path"`` (3-D path, paper Figs. 7 and 10), ``"plan"`` (the
             path from above with heading marks), ``"error"`` (tracking error per DOF, Figs.
-            9 and 12), ``"thrust"`` (thrust per thruster, Figs. 8 and 11).
+            9 and 12), ``"thrust"`` (thrust per thruster, Figs. 8 and 11), ``"pwm"`` (the
+            PWM commands, for a vehicle with ESC-driven thrusters).
 
         Returns
         -------
@@ -340,7 +353,8 @@ class SimulationResult:
         draw = {"path": lambda: plots.path_plot(self).figure,
                 "plan": lambda: plots.plan_plot(self).figure,
                 "error": lambda: plots.error_plot(self),
-                "thrust": lambda: plots.thrust_plot(self)}
+                "thrust": lambda: plots.thrust_plot(self),
+                "pwm": lambda: plots.pwm_plot(self)}
         asked = (kinds,) if isinstance(kinds, str) else tuple(kinds)
         unknown = [k for k in asked if k not in draw]
         if unknown:
@@ -439,6 +453,8 @@ class SimulationResult:
             raise InputError(f"window [{t_start:g}, {t_end:g}] s holds no sample of a run "
                              f"over [{self.t[0]:g}, {self.t[-1]:g}] s")
         arrays = {name: getattr(self, name)[keep] for name in SIGNALS}
+        if self.pwm.size:
+            arrays["pwm"] = self.pwm[keep]
         e0 = self.energy[keep][0]
         arrays["energy"] = arrays["energy"] - e0
         return replace(self, **arrays, metadata=dict(self.metadata))
@@ -502,8 +518,9 @@ class SimulationResult:
             "signals": self.signal_info(),
         }
         with staged(stem.parent, [npz.name, js.name]) as staging:
+            extra = {"pwm": self.pwm} if self.pwm.size else {}
             np.savez_compressed(staging / npz.name,
-                                **{name: getattr(self, name) for name in SIGNALS})
+                                **{name: getattr(self, name) for name in SIGNALS}, **extra)
             write_text(staging / js.name, json.dumps(to_jsonable(doc), indent=2) + "\n")
         return [npz, js]
 
@@ -571,6 +588,8 @@ class SimulationResult:
             if missing:
                 raise ParameterError(f"{npz}: missing signal(s) {', '.join(missing)}")
             arrays = {name: np.array(data[name]) for name in SIGNALS}
+            if "pwm" in data:  # written for a vehicle with ESC-driven thrusters
+                arrays["pwm"] = np.array(data["pwm"])
         try:
             return cls(**arrays, **typed, metadata=metadata)
         except InputError as exc:
@@ -594,6 +613,9 @@ class SimulationResult:
             arr = getattr(self, name)
             for j, (lab, unit) in enumerate(zip(DOF_NAMES, DOF_UNITS, strict=True)):
                 cols[f"{lab}_{tag}_{_unit_tag(unit)}"] = arr[:, j]
+        if self.pwm.size:
+            for i, tn in enumerate(self.thruster_names):
+                cols[f"PWM_{tn}_us"] = self.pwm[:, i]
         cols["energy_J"] = self.energy
         cols["solve_time_s"] = self.solve_time
         cols["allocation_status"] = self.allocation_status
