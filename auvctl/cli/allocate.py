@@ -72,6 +72,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "dof_names, weights, unit, name, source")
     add_failed_argument(p)
     add_method_argument(p, "all", extra=("all",))
+    p.add_argument("--units", choices=("thrust", "pwm"), default="thrust",
+                   help="pwm: also print the command each ESC gets [us] (a vehicle with "
+                        "identified ESC-driven thrusters, e.g. bluerov2-heavy-t200): the "
+                        "steady-state voltage's duty cycle through the ESC's inverse map, "
+                        "1500 us for zero thrust")
     p.add_argument("--repeat", type=int, default=50, metavar="N",
                    help="time N further calls after the first and report their median "
                         "(default 50; the first call also builds the method's set-up for "
@@ -107,10 +112,12 @@ def _timed(alloc, tau, health, repeat: int):
 def allocation_tables(results, names, repeat: int, skipped: dict[str, str],
                       verbose: bool, rows: tuple[str, ...] = DOF_NAMES,
                       units: tuple[str, ...] = ("N", "N", "N", "N m", "N m", "N m"),
-                      actuator_unit: str = "N", voltages: bool = True) -> list:
+                      actuator_unit: str = "N", voltages: bool = True,
+                      pwm=None) -> list:
     """The tables of ``auvctl allocate``: per method thrusts and residual (and with
     ``verbose`` voltages and achieved force). ``rows``, ``units`` and ``actuator_unit``
-    name a raw problem's rows and units; it has no voltages."""
+    name a raw problem's rows and units; it has no voltages. ``pwm``: a function from a
+    method's voltages [V] to its PWM commands [us] (a table of them follows the thrusts)."""
     import numpy as np
 
     from ..allocation.setup import MET_TOL
@@ -146,6 +153,14 @@ def allocation_tables(results, names, repeat: int, skipped: dict[str, str],
         notes=(f"0: below {met:.2g} {'N (N m)' if au == 'N' else au}, the tolerance within "
                "which a demand counts as met.",) if met else ())
     tables = [thrust, residual]
+    if pwm is not None:
+        tables.insert(1, Table(
+            ["method", *[f"{n} [us]" for n in names]],
+            [[r.method, *np.round(pwm(r.voltage), 3).tolist()] for r, _, _ in results],
+            "PWM command per method [us]", name="allocation_pwm",
+            notes=("the steady-state command for each thrust through the ESC's inverse map; "
+                   "1500 us (neutral) for zero thrust, a command outside the dead band for "
+                   "any other",)))
     if verbose and voltages:
         tables.append(Table(
             ["method", *[f"{n} [V]" for n in names]],
@@ -191,6 +206,14 @@ def run(args: argparse.Namespace) -> int:
         target = vehicle = load_vehicle(vehicle_arg(args))
         names, rows = vehicle.thruster_names, DOF_NAMES
         units, au, who = ("N", "N", "N", "N m", "N m", "N m"), "N", f"vehicle {vehicle.name}"
+    pwm = None
+    if args.units == "pwm":
+        if args.problem is not None or not target.has_esc:
+            what = (f"problem {target.name!r} is a raw allocation problem" if args.problem
+                    is not None else f"vehicle {target.name!r} has voltage-driven thrusters")
+            raise InputError(f"--units pwm: expected a vehicle with identified ESC-driven "
+                             f"thrusters (e.g. bluerov2-heavy-t200); {what}, no ESC model")
+        pwm = target.pwm_commands
     health = parse_failed(target, failed_text(args))
     methods = ALLOCATOR_NAMES if every else tuple(asked)
     results, skipped = [], {}
@@ -204,7 +227,7 @@ def run(args: argparse.Namespace) -> int:
             raise
         results.append(_timed(alloc, args.tau, health, args.repeat))
     tables = allocation_tables(results, names, args.repeat, skipped, args.verbose, rows,
-                               units, au, voltages=args.problem is None)
+                               units, au, voltages=args.problem is None, pwm=pwm)
     if fmt == "json":
         source = ({"vehicle": target.name, "thrusters": list(names)} if args.problem is None
                   else {"problem": target.name, "actuators": list(names), "rows": list(rows),
@@ -214,7 +237,9 @@ def run(args: argparse.Namespace) -> int:
             **source,
             "health": health.describe(names),
             "results": [{**r.to_dict(), "solve_time_s": t_med, "first_call_s": t_first,
-                         "timing_repeats": args.repeat} for r, t_first, t_med in results],
+                         "timing_repeats": args.repeat,
+                         **({"pwm_us": pwm(r.voltage).tolist()} if pwm is not None else {})}
+                        for r, t_first, t_med in results],
             "skipped": skipped,
         })
         return 0
