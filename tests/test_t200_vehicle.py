@@ -1,0 +1,164 @@
+"""The BlueROV2 Heavy on identified T200 thrusters (bluerov2-heavy-t200), commanded in PWM.
+
+Checked against independent code paths: the identification's own steady-state model
+(:func:`auvctl.identification.bench_curve`, :func:`thrust_to_pwm`, :func:`thrust_limits`)
+for the closed-loop plant's equations, and ``solve_ivp`` on the plain right-hand side for
+the compiled loop's exact rotor solution with per-direction coefficients and friction.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from auvctl.exceptions import InputError, ParameterError
+from auvctl.faults import ThrusterCondition
+from auvctl.identification import (
+    bench_curve,
+    duty_cycle,
+    load_thruster_model,
+    thrust_limits,
+    thrust_to_pwm,
+)
+from auvctl.params import load_vehicle, parse_vehicle
+from auvctl.rotor import rotor_speed_dir
+from auvctl.scenario import load_scenario
+from auvctl.simulation.plant import Plant
+
+SUPPLY = 16.0
+
+
+@pytest.fixture(scope="module")
+def vehicle():
+    return load_vehicle("bluerov2-heavy-t200")
+
+
+@pytest.fixture(scope="module")
+def model():
+    return load_thruster_model("t200")
+
+
+def test_bounds_are_the_identified_limits_at_16_V(vehicle, model):
+    lo, hi = vehicle.thrust_bounds()
+    T_min, T_max = thrust_limits(model, SUPPLY)
+    # Two code paths (thruster.thrust_bounds on ThrusterParams vs the identification's
+    # steady_state): the same closed forms, so to round-off (1e-12 relative).
+    np.testing.assert_allclose(lo, T_min, rtol=1e-12)
+    np.testing.assert_allclose(hi, T_max, rtol=1e-12)
+    assert 50.0 < hi[0] < 53.0 and -41.0 < lo[0] < -38.0  # ~5.2 and ~4.0 kgf at 16 V
+
+
+def test_held_pwm_settles_to_the_bench_curve_thrust(vehicle, model):
+    """The closed loop's plant (kernel primitives: rotor_speed_dir, directional thrust) held
+    at a PWM command for 20 s equals the identification's bench curve at that command."""
+    plant = Plant(vehicle, ThrusterCondition.nominal(vehicle.n_thrusters))
+    pwm = np.array([1100.0, 1200.0, 1380.0, 1480.0, 1520.0, 1620.0, 1750.0, 1900.0])
+    V = duty_cycle(model.esc, pwm) * SUPPLY  # what the ESC applies: duty x supply
+    n = np.array([rotor_speed_dir(0.0, V[i], 20.0, plant.a[i], plant.b[i], plant.c[i],
+                                  plant.c_neg[i]) for i in range(8)])
+    thrust = plant.thrust(n)
+    expected = bench_curve(model, SUPPLY, pwm)
+    # 20 s is > 25 rest time constants (0.73 s), so the transient is below 1e-12; the
+    # remaining difference is round-off of two forms of the same root (1e-9 relative).
+    np.testing.assert_allclose(thrust, expected.thrust_N, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(n, expected.speed_rps, rtol=1e-9, atol=1e-12)
+    assert thrust[3] == 0.0 and thrust[4] == 0.0  # inside the dead band: no thrust
+
+
+def test_allocator_voltage_map_is_the_identified_inverse(vehicle, model):
+    """Thrust -> voltage of the allocation setup (compiled cubic map) -> PWM equals the
+    identification's thrust_to_pwm (its own Newton solve and duty inversion)."""
+    from auvctl.allocation import make_allocator
+    from auvctl.health import ThrusterHealth
+
+    setup = make_allocator("pinv", vehicle).setup(ThrusterHealth.healthy(vehicle))
+    T = np.array([-39.0, -10.0, -0.5, 0.0, 1e-3, 2.0, 25.0, 51.0])
+    pwm = vehicle.pwm_commands(setup.voltage(T))
+    # Both invert the same steady state; Newton's stop (1e-14) and round-off: 1e-9 us.
+    np.testing.assert_allclose(pwm, thrust_to_pwm(model, T, SUPPLY), atol=1e-9)
+    assert pwm[3] == 1500.0
+    # A tiny thrust needs the rotor just past the dead band, where it starts.
+    assert model.esc.neutral_us + model.esc.dead_band_fwd_us < pwm[4] < 1527.0
+
+
+def test_compiled_loop_matches_solve_ivp_on_the_t200_vehicle():
+    """The exact held-voltage rotor (per-direction torque, friction, cubic thrust) against
+    RK45 on the plain right-hand side, a short stretch of the mission with reversals."""
+    sc = load_scenario("bluerov2-t200-mission")
+    fast = sc.run(duration=8.0)
+    ref = sc.run(duration=8.0, integrator="solve_ivp")
+    # solve_ivp's rtol 1e-9 default of the reference path over 8 s: 1e-6 m and 1e-4 N.
+    np.testing.assert_allclose(fast.eta, ref.eta, atol=1e-6)
+    np.testing.assert_allclose(fast.thrust, ref.thrust, atol=1e-4)
+    assert np.any(fast.thrust < 0) and np.any(fast.thrust > 0)
+
+
+def test_mission_records_pwm_commands(tmp_path):
+    sc = load_scenario("bluerov2-t200-mission")
+    r = sc.run(duration=5.0)
+    v = sc.vehicle
+    assert r.pwm.shape == r.voltage.shape
+    np.testing.assert_allclose(
+        r.pwm, thrust_to_pwm(v.thruster_model, r.thrust_command, v.supply_V), atol=1e-6)
+    assert np.all((r.pwm >= 1100.0) & (r.pwm <= 1900.0))
+    cols = r.columns()
+    assert "PWM_T1_us" in cols
+    stem = tmp_path / "run"
+    r.save(stem)
+    back = type(r).load(stem)
+    np.testing.assert_array_equal(back.pwm, r.pwm)
+    # A voltage-driven vehicle's run has none.
+    assert load_scenario("paper-case1").run(duration=1.0).pwm.shape[0] == 0
+
+
+def test_symmetric_vehicle_refuses_pwm():
+    with pytest.raises(InputError, match="ESC model"):
+        load_vehicle("bluerov2-heavy").pwm_commands([0.0] * 8)
+
+
+def _t200_doc(**thruster_model):
+    import tomllib
+
+    from auvctl.config import resolve_file
+
+    doc = tomllib.loads(resolve_file("vehicles", "bluerov2-heavy-t200").read_text())
+    doc["thruster_model"].update(thruster_model)
+    return doc
+
+
+def test_supply_outside_the_fitted_range_is_refused():
+    with pytest.raises(ParameterError, match="supply_V.*10 to 20 V"):
+        parse_vehicle(_t200_doc(supply_V=24.0), "x.toml")
+    v = parse_vehicle(_t200_doc(supply_V=12.0), "x.toml")
+    lo, hi = v.thrust_bounds()
+    np.testing.assert_allclose((lo[0], hi[0]), thrust_limits(load_thruster_model("t200"), 12.0),
+                               rtol=1e-12)
+
+
+def test_identified_file_takes_no_motor_keys():
+    with pytest.raises(ParameterError, match="Ra"):
+        parse_vehicle(_t200_doc(Ra=0.1), "x.toml")
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "auvctl", *args], capture_output=True,
+                          text=True, timeout=300)
+
+
+def test_allocate_units_pwm_cli():
+    out = _cli("allocate", "--vehicle", "bluerov2-heavy-t200", "--tau", "20", "0", "-10",
+               "0", "0", "1", "--method", "pinv", "--units", "pwm", "--json", "--repeat", "0")
+    assert out.returncode == 0, out.stderr
+    res = json.loads(out.stdout)["results"][0]
+    model = load_thruster_model("t200")
+    np.testing.assert_allclose(res["pwm_us"], thrust_to_pwm(model, res["thrust_N"], SUPPLY),
+                               atol=1e-6)
+    bad = _cli("allocate", "--vehicle", "bluerov2-heavy", "--tau", "1", "0", "0", "0", "0",
+               "0", "--units", "pwm")
+    assert bad.returncode != 0
+    assert bad.stderr.strip().count("\n") == 0 and "no ESC model" in bad.stderr
+    assert "Traceback" not in bad.stderr
