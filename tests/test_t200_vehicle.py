@@ -88,9 +88,11 @@ def test_allocator_voltage_map_is_the_identified_inverse(vehicle, model):
 def test_compiled_loop_matches_solve_ivp_on_the_t200_vehicle():
     """The exact held-voltage rotor (per-direction torque, friction, cubic thrust) against
     RK45 on the plain right-hand side, a short stretch of the mission with reversals."""
-    sc = load_scenario("bluerov2-t200-mission")
-    fast = sc.run(duration=8.0)
-    ref = sc.run(duration=8.0, integrator="solve_ivp")
+    from dataclasses import replace
+
+    sc = replace(load_scenario("bluerov2-t200-mission"), duration=8.0)
+    fast = sc.run()
+    ref = replace(sc, options=replace(sc.options, integrator="solve_ivp")).run()
     # solve_ivp's rtol 1e-9 default of the reference path over 8 s: 1e-6 m and 1e-4 N.
     np.testing.assert_allclose(fast.eta, ref.eta, atol=1e-6)
     np.testing.assert_allclose(fast.thrust, ref.thrust, atol=1e-4)
@@ -98,8 +100,10 @@ def test_compiled_loop_matches_solve_ivp_on_the_t200_vehicle():
 
 
 def test_mission_records_pwm_commands(tmp_path):
-    sc = load_scenario("bluerov2-t200-mission")
-    r = sc.run(duration=5.0)
+    from dataclasses import replace
+
+    sc = replace(load_scenario("bluerov2-t200-mission"), duration=5.0)
+    r = sc.run()
     v = sc.vehicle
     assert r.pwm.shape == r.voltage.shape
     np.testing.assert_allclose(
@@ -112,7 +116,7 @@ def test_mission_records_pwm_commands(tmp_path):
     back = type(r).load(stem)
     np.testing.assert_array_equal(back.pwm, r.pwm)
     # A voltage-driven vehicle's run has none.
-    assert load_scenario("paper-case1").run(duration=1.0).pwm.shape[0] == 0
+    assert replace(load_scenario("paper-case1"), duration=1.0).run().pwm.shape[0] == 0
 
 
 def test_symmetric_vehicle_refuses_pwm():
