@@ -380,7 +380,7 @@ def pwm_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.Fig
             ax.axhline(1500.0, color="0.4", ls=":", lw=0.9, label="neutral 1500 us")
             ax.set_ylim(lo - pad, hi + pad)
             ax.set_ylabel("PWM command [us]")
-            ax.legend(loc="upper right", fontsize=8, ncol=5)
+            ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
         axes[0].set_title(f"ESC commands, {result.vehicle}", fontsize=10, loc="left")
         axes[-1].set_xlabel("time t [s]")
     return fig
