@@ -460,7 +460,8 @@ def time_constant(n0: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
     """Small-signal time constant of the rotor speed about speed ``n0`` [rps] [s].
 
     Linearising Eq. 11 gives ``2 pi Jp d(dn)/dt = -(2 pi Km^2/Ra + 2 Qnn |n0|) dn + (Km/Ra) dV``,
-    so ``tau = 2 pi Jp / (2 pi Km^2 / Ra + 2 Qnn |n0|)``.
+    so ``tau = 2 pi Jp / (2 pi Km^2 / Ra + 2 Qnn |n0|)``; with viscous friction ``B_visc``
+    the denominator gains ``2 pi B_visc``, and ``Qnn`` is that of the direction of ``n0``.
 
     Parameters
     ----------
@@ -475,6 +476,10 @@ def time_constant(n0: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
         Time constant [s].
     """
     n0 = np.asarray(n0, dtype=float)
+    if p.directional:
+        Qnn = np.where(n0 >= 0, p.Qnn, _given(p.Qnn_rev, p.Qnn))
+        friction = TWO_PI * np.asarray(_given(p.B_visc, 0.0))
+        return TWO_PI * p.Jp / (TWO_PI * p.Km**2 / p.Ra + friction + 2.0 * Qnn * np.abs(n0))
     return TWO_PI * p.Jp / (TWO_PI * p.Km**2 / p.Ra + 2.0 * p.Qnn * np.abs(n0))
 
 

@@ -166,3 +166,18 @@ def test_allocate_units_pwm_cli():
     assert bad.returncode != 0
     assert bad.stderr.strip().count("\n") == 0 and "no ESC model" in bad.stderr
     assert "Traceback" not in bad.stderr
+
+
+def test_time_constant_counts_friction_and_direction(vehicle):
+    """The small-signal lag of the identified rotor (auvctl.linear's thruster lag) against a
+    finite difference of the rotor's own right-hand side (thruster_rhs)."""
+    from auvctl.thruster import steady_speed, thruster_rhs, time_constant
+
+    p = vehicle.thruster_params.take(0)
+    for V0 in (0.0, 9.0, -9.0, 16.0, -16.0):
+        n0 = float(steady_speed(V0, p))
+        # Central difference: exact for the quadratic law away from 0; at n0 = 0 the kink of
+        # |n| n adds c h / b ~ 1e-8 relative; round-off (|a V| 1e-16 / h) ~ 1e-8.
+        h = 1e-7 * max(1.0, abs(n0))
+        slope = (thruster_rhs(0.0, n0 + h, V0, p) - thruster_rhs(0.0, n0 - h, V0, p)) / (2 * h)
+        np.testing.assert_allclose(time_constant(n0, p), -1.0 / float(slope), rtol=1e-7)
