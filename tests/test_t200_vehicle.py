@@ -181,3 +181,17 @@ def test_time_constant_counts_friction_and_direction(vehicle):
         h = 1e-7 * max(1.0, abs(n0))
         slope = (thruster_rhs(0.0, n0 + h, V0, p) - thruster_rhs(0.0, n0 - h, V0, p)) / (2 * h)
         np.testing.assert_allclose(time_constant(n0, p), -1.0 / float(slope), rtol=1e-7)
+
+
+def test_thruster_linearization_analytic_matches_nlsys(vehicle):
+    """The closed-form small-signal model of an identified thruster (per-direction torque
+    and thrust, cubic term, friction) against python-control's numerical linearisation."""
+    from auvctl.linear import linearize_thruster
+
+    p = vehicle.thruster_params.take(0)
+    for V0 in (9.0, -9.0, 16.0, -16.0):
+        exact = linearize_thruster(p, V0, method="analytic")
+        numeric = linearize_thruster(p, V0, method="nlsys")
+        # control.linearize's forward differences (step 1e-6): about 1e-6 relative.
+        np.testing.assert_allclose([exact.a, exact.b, exact.c_T],
+                                   [numeric.a, numeric.b, numeric.c_T], rtol=1e-5)

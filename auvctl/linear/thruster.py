@@ -214,9 +214,17 @@ def linearize_thruster(
     if method == "analytic":
         # dn/dt = a_V V - b_n n - c_n |n| n (Eq. 11): d/dn = -(b_n + 2 c_n |n0|), d/dV = a_V.
         a_V, b_n, c_n = (float(x[0]) for x in rotor_coefficients(p, 1))
+        kT, k3 = float(np.squeeze(p.Tnn)), 0.0
+        if p.directional:  # the coefficients of n0's direction; thrust slope with Tn3 n^3
+            Tnn_rev, Qnn_rev, Tn3, Tn3_rev, _ = (float(x[0]) for x in p.reverse_coefficients(1))
+            if n0 < 0:
+                c_n *= Qnn_rev / float(np.squeeze(p.Qnn))
+                kT, k3 = Tnn_rev, Tn3_rev
+            else:
+                k3 = Tn3
         a = -(b_n + 2.0 * c_n * abs(n0))
         b = a_V
-        c_T = 2.0 * float(np.squeeze(p.Tnn)) * abs(n0)
+        c_T = 2.0 * kT * abs(n0) + 3.0 * k3 * n0 * n0
     elif method == "nlsys":
         lin = ct.linearize(thruster_nlsys(p), [n0], [V0])
         a, b, c_T = float(lin.A[0, 0]), float(lin.B[0, 0]), float(lin.C[1, 0])
