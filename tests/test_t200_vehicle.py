@@ -195,3 +195,45 @@ def test_thruster_linearization_analytic_matches_nlsys(vehicle):
         # control.linearize's forward differences (step 1e-6): about 1e-6 relative.
         np.testing.assert_allclose([exact.a, exact.b, exact.c_T],
                                    [numeric.a, numeric.b, numeric.c_T], rtol=1e-5)
+
+
+def test_detector_predicts_the_identified_supply_current(vehicle, model):
+    """The detector's expected current for an ESC-driven thruster at steady state equals
+    the identification's supply-current prediction (bench_curve) at that command."""
+    from auvctl.detection import CurrentFaultDetector
+    from auvctl.thruster import armature_current, steady_speed
+
+    det = CurrentFaultDetector(vehicle.thruster_params, 8, esc=model, supply_V=SUPPLY)
+    pwm = np.array([1100.0, 1250.0, 1400.0, 1500.0, 1540.0, 1650.0, 1800.0, 1900.0])
+    V = duty_cycle(model.esc, pwm) * SUPPLY
+    n = steady_speed(V, vehicle.thruster_params)
+    i_s = det.expected(V, armature_current(n, V, vehicle.thruster_params))
+    # Same closed forms on two paths (steady_speed vs the identification's quadratic root).
+    np.testing.assert_allclose(i_s, bench_curve(model, SUPPLY, pwm).current_A, rtol=1e-9)
+
+
+def test_supply_current_detection_on_the_t200_vehicle():
+    """Closed loop, the allocator's health from the current-based detector on supply
+    currents (noise 0.02 A, seed 1): no false alarm in a fault-free run; a jammed or dead
+    T1 is declared (and only T1) within 1.5 s (two 0.2 s filters + 0.5 s hold + margin)."""
+    from auvctl.detection import DetectorHealthEstimator, DetectorSettings, SensorNoise
+    from auvctl.faults import FaultSchedule, ThrusterFault
+    from auvctl.guidance import WaypointPath
+    from auvctl.simulation import simulate
+
+    sc = load_scenario("bluerov2-t200-mission")
+    # A 0.3 m/s surge leg: the horizontal thrusters near 1.5 N, duty about 0.06.
+    path = WaypointPath(np.array([[0.0, 0.0, 1.0], [10.0, 0.0, 1.0]]), speed=0.3)
+    for kind in (None, "jammed", "dead"):
+        det = DetectorHealthEstimator(
+            settings=DetectorSettings(sensors="current", sigma_current=0.02),
+            noise=SensorNoise(0.02, 0.02, seed=1))
+        faults = FaultSchedule(() if kind is None else (ThrusterFault(0, 20.0, kind),))
+        simulate(sc.vehicle, path, sc.make_allocator(), duration=24.0, gains=sc.gains,
+                 faults=faults, health_estimator=det, options=sc.options)
+        found = [(d.thruster, d.time) for d in det.detections]
+        if kind is None:
+            assert found == []
+        else:
+            assert len(found) == 1 and found[0][0] == 0, (kind, found)
+            assert 20.0 < found[0][1] <= 21.5, (kind, found)

@@ -32,8 +32,9 @@ from ..config import MAX_MAGNITUDE
 from ..exceptions import InputError, ParameterError
 from ..faults import ThrusterCondition
 from ..health import ThrusterHealth, ThrusterMeasurement
+from ..identification import ThrusterModel, esc_supply_current
 from ..params import Vehicle
-from ..rotor import rotor_speeds
+from ..rotor import rotor_speed_dir, rotor_speeds
 from ..thruster import (
     TWO_PI,
     ThrusterParams,
@@ -77,6 +78,9 @@ class VoltageDrivenModel:
         self.m = m
         self._coef = tuple(np.array(per_thruster(x, m), dtype=float)  # writable, for Numba
                            for x in ThrusterCondition.nominal(m).rotor_coefficients(p))
+        # An identified propeller's reverse load torque (auvctl.rotor.rotor_speed_dir).
+        self._c_neg = (self._coef[2] * p.reverse_coefficients(m)[1] / per_thruster(p.Qnn, m)
+                       if p.directional else None)
         self.n = np.array(per_thruster(n0, m))
 
     def reset(self, n0: ArrayLike = 0.0) -> None:
@@ -110,7 +114,12 @@ class VoltageDrivenModel:
         # auvctl.thruster.rotor_speed_zoh): exact, and 7 times cheaper than RK4 sub-steps.
         # Evaluated compiled, one call per step.
         n = np.empty(self.m)
-        rotor_speeds(self.n, V, float(dt), a, b, c, n)
+        if self._c_neg is None:
+            rotor_speeds(self.n, V, float(dt), a, b, c, n)
+        else:
+            for j in range(self.m):
+                n[j] = rotor_speed_dir(self.n[j], V[j], float(dt), a[j], b[j], c[j],
+                                       self._c_neg[j])
         self.n = n
         return armature_current(self.n, V, self.p)
 
@@ -261,6 +270,12 @@ class CurrentFaultDetector:
         Thresholds, filter, hold time, sensors.
     record : bool, default False
         Keep the time history of residuals and bands in :attr:`history` (for figures).
+    esc : ThrusterModel, optional
+        The identified thruster of an ESC-driven vehicle: the detector then compares the
+        supply currents it is given with the identified model's (duty x motor current +
+        the ESC's quiescent current, :meth:`expected`).
+    supply_V : float, optional
+        The ESC supply voltage [V] (with ``esc``).
 
     Attributes
     ----------
@@ -274,8 +289,11 @@ class CurrentFaultDetector:
     """
 
     def __init__(self, p: ThrusterParams, m: int, settings: DetectorSettings | None = None,
-                 record: bool = False) -> None:
+                 record: bool = False, esc: ThrusterModel | None = None,
+                 supply_V: float | None = None) -> None:
         self.p = p
+        self.esc = esc
+        self.supply_V = supply_V
         self.m = int(m)
         self.settings = settings or DetectorSettings()
         self.record = record
@@ -327,6 +345,16 @@ class CurrentFaultDetector:
         return f[1]
 
     # -- one sample --------------------------------------------------------------------
+    def expected(self, V: NDArray, motor_current: NDArray) -> NDArray:
+        """The measured quantity the model predicts for motor voltages ``V`` [V] and motor
+        currents ``motor_current`` [A]: the motor current itself, or for an ESC-driven
+        thruster (``esc`` given) the ESC's supply current ``(V / V_s) i_m + I_0``
+        (:func:`auvctl.identification.esc_supply_current`)."""
+        if self.esc is None:
+            return motor_current
+        return esc_supply_current(V / self.supply_V, motor_current,
+                                  self.esc.esc.quiescent_current_A)
+
     def update(self, t: float, V: ArrayLike, current: ArrayLike,
                n: ArrayLike | None = None, armed: bool = True) -> list[Detection]:
         """Process one sample; return the faults declared at this sample.
@@ -338,7 +366,8 @@ class CurrentFaultDetector:
         V : (m,) array_like
             Voltages applied since the previous sample [V].
         current : (m,) array_like
-            Measured armature currents at ``t`` [A].
+            Measured currents at ``t`` [A]: armature currents, or for an ESC-driven
+            thruster (``esc`` given) the supply currents (:meth:`expected`).
         n : (m,) array_like, optional
             Measured propeller speeds at ``t`` [rps]; required when the settings use the
             speed.
@@ -363,7 +392,7 @@ class CurrentFaultDetector:
         m = self.m
         V = np.array(per_thruster(V, m))
         i = np.array(per_thruster(current, m))
-        i_V = self.model.step(V, dt)
+        i_V = self.expected(V, self.model.step(V, dt))
         alpha = dt / (s.filter_time + dt)
         if self._gain is None:
             g = cascade_gain(alpha)
@@ -371,13 +400,16 @@ class CurrentFaultDetector:
                 TWO_PI * self._Km / self._Ra)) * s.sigma_speed)
             self._gain = (g * s.sigma_current, g * sd_E)
         off_V, off_E = (s.k_sigma * self._gain[0], s.k_sigma * self._gain[1])
-        scale = self._filter("scale", np.abs(i_V), alpha)
+        # The relative band covers model error in the motor current; an ESC's own draw
+        # (quiescent, identified separately) is not scaled with it.
+        quiescent = 0.0 if self.esc is None else self.esc.esc.quiescent_current_A
+        scale = self._filter("scale", np.abs(i_V - quiescent), alpha)
         rV = self._filter("V", i - i_V, alpha)
         band_V = off_V + s.relative * scale
         out_V = np.abs(rV) > band_V
         if self.uses_speed:
             n = np.array(per_thruster(n, m))
-            i_E = armature_current(n, V, self.p)
+            i_E = self.expected(V, armature_current(n, V, self.p))
             rE = self._filter("E", i - i_E, alpha)
             band_E = off_E + s.relative * scale
             out_E = np.abs(rE) > band_E
@@ -526,7 +558,8 @@ class DetectorHealthEstimator:
         self._vehicle = vehicle
         p = self.params if self.params is not None else vehicle.thruster_params
         self.detector = CurrentFaultDetector(p, vehicle.n_thrusters, self.settings,
-                                             record=self.record)
+                                             record=self.record, esc=vehicle.thruster_model,
+                                             supply_V=vehicle.supply_V)
         self.detector.reset(t0)
         if self.noise is not None:
             self.noise.reset()
@@ -546,6 +579,8 @@ class DetectorHealthEstimator:
         if self.detector is None or self._vehicle is None:
             raise InputError("DetectorHealthEstimator.update called before reset")
         i, n = measurement.current, measurement.n
+        if self._vehicle.has_esc:  # an ESC's power module measures its supply current
+            i = self.detector.expected(measurement.V, i)
         if self.noise is not None:
             i, n = self.noise.apply(i, n)
         if float(t) <= self.detector.time:

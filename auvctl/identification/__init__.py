@@ -50,6 +50,7 @@ from .model import (
     bench_curve,
     duty_cycle,
     duty_to_pwm,
+    esc_supply_current,
     pwm_to_thrust,
     steady_state,
     thrust_limits,
@@ -70,6 +71,6 @@ __all__ = [
     "bench_curve", "builtin_bench_files", "builtin_thrusters", "duty_cycle", "duty_to_pwm",
     "fit_thruster_model", "leave_one_voltage_out", "load_thruster_model", "parameter_names",
     "parse_thruster_model", "pwm_to_thrust", "read_bench_csv", "read_bench_files",
-    "residual_stats", "steady_state", "thrust_limits", "thrust_to_pwm",
+    "residual_stats", "steady_state", "esc_supply_current", "thrust_limits", "thrust_to_pwm",
     "thruster_model_toml", "write_thruster_model",
 ]

@@ -34,9 +34,8 @@ from ..exceptions import InputError, ParameterError
 from ..thruster import TWO_PI
 
 __all__ = ["EscParams", "MotorParams", "PropellerParams", "ThrusterModel", "SteadyState",
-           "duty_cycle", "duty_to_pwm", "steady_state", "bench_curve", "pwm_to_thrust",
-           "thrust_to_pwm",
-           "thrust_limits", "BENCH_PWM_US"]
+           "duty_cycle", "duty_to_pwm", "esc_supply_current", "steady_state", "bench_curve",
+           "pwm_to_thrust", "thrust_to_pwm", "thrust_limits", "BENCH_PWM_US"]
 
 #: The bench's command grid: 1100 to 1900 us in 4 us steps (201 commands).
 BENCH_PWM_US = np.arange(1100.0, 1900.0 + 1e-9, 4.0)
@@ -307,13 +306,32 @@ def steady_state(model: ThrusterModel, pwm_us: ArrayLike, supply_V: ArrayLike) -
     kT3 = _side(forward, p.thrust_speed_fwd_N_per_rps3, p.thrust_speed_rev_N_per_rps3)
     sign = np.sign(d)
     if model.esc.supply_current:
-        current = np.abs(d) * i_m + model.esc.quiescent_current_A
+        current = esc_supply_current(np.abs(d), i_m, model.esc.quiescent_current_A)
     else:
         current = i_m
     return SteadyState(pwm_us=u.astype(float), supply_V=V_s.astype(float), duty=d,
                        motor_voltage_V=sign * V_m, speed_rps=sign * n,
                        motor_current_A=sign * i_m, current_A=current,
                        thrust_N=sign * (kT * n * n + kT3 * n ** 3))
+
+
+def esc_supply_current(duty: ArrayLike, motor_current: ArrayLike,
+                       quiescent_current_A: float) -> NDArray[np.float64]:
+    """Current drawn from the supply by an ESC, ``I_s = d i_m + I_0`` [A] (step 4 of the
+    module docstring: the power balance ``V_s I_s = d V_s i_m`` plus the ESC's own draw).
+
+    Parameters
+    ----------
+    duty : array_like
+        Duty cycle ``d`` [-], signed (with a signed motor current; negative products are
+        regeneration) or its magnitude (with the current's magnitude).
+    motor_current : array_like
+        Motor current ``i_m`` [A].
+    quiescent_current_A : float
+        ``I_0`` [A] (:attr:`EscParams.quiescent_current_A`).
+    """
+    return (np.asarray(duty, dtype=float) * np.asarray(motor_current, dtype=float)
+            + quiescent_current_A)
 
 
 def bench_curve(model: ThrusterModel, supply_V: float,
