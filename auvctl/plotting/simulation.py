@@ -193,6 +193,8 @@ def thrust_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.
     names = result.thruster_names
     m = len(names)
     t_max = result.thrust_max if result.thrust_max.size else None
+    t_min = (result.thrust_min if result.thrust_min.size else -t_max) if t_max is not None \
+        else None
     with style():
         if fig is None:
             fig = plt.figure(figsize=(7.5, 1.2 + 1.9 * ((m + 1) // 2)), layout="constrained")
@@ -202,9 +204,10 @@ def thrust_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.
         lim = max(float(np.max(np.abs(result.thrust))) if result.thrust.size else 0.0,
                   float(np.max(np.abs(result.thrust_command))) if result.thrust.size else 0.0,
                   1.0)
-        near_bound = t_max is not None and lim >= 0.87 * float(np.min(t_max))
+        near_bound = t_max is not None and lim >= 0.87 * float(
+            min(np.min(t_max), np.min(-t_min)))
         if near_bound:  # show the bounds (otherwise the title gives them)
-            lim = float(np.max(t_max))
+            lim = float(max(np.max(t_max), np.max(-t_min)))
         for i, name in enumerate(names):
             ax = axes[i]
             color = THRUSTER_COLORS[i % len(THRUSTER_COLORS)]
@@ -228,9 +231,9 @@ def thrust_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.
                          fontsize=10, loc="left", color="black" if not own else "#D55E00")
             ax.set_ylabel(f"T{i + 1} thrust [N]" if name == f"T{i + 1}" else f"{name} [N]")
             if near_bound:
-                for sign in (1, -1):
-                    ax.axhline(sign * t_max[i], color="0.5", ls="--", lw=0.8,
-                               label="bound at V_max" if sign == 1 else None)
+                for k, b in enumerate((t_max[i], t_min[i])):
+                    ax.axhline(b, color="0.5", ls="--", lw=0.8,
+                               label="bound at V_max" if k == 0 else None)
             ax.set_ylim(-1.15 * lim, 1.15 * lim)
         for ax in axes[m:]:
             ax.set_visible(False)
@@ -245,8 +248,14 @@ def thrust_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.
                 labels.append(lab)
         fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 5),
                    fontsize=8)
-        outside = t_max is not None and np.max(np.abs(result.thrust)) < 0.87 * t_max[0]
-        bound = f"; bounds +-{t_max[0]:.1f} N outside the axes" if outside else ""
+        outside = t_max is not None and np.max(np.abs(result.thrust)) < 0.87 * min(
+            t_max[0], -t_min[0])
+        if not outside:
+            bound = ""
+        elif result.thrust_min.size:
+            bound = f"; bounds {t_min[0]:.1f} / +{t_max[0]:.1f} N outside the axes"
+        else:
+            bound = f"; bounds +-{t_max[0]:.1f} N outside the axes"
         faults = ", ".join(_fault_label(f) for f in result.faults)
         fig.suptitle("Thruster forces: " + _title(result) + bound
                      + (f"\nfaults (dotted lines): {faults}" if faults else ""), fontsize=10)

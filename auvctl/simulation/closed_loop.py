@@ -312,6 +312,8 @@ def simulate(
         t=t_grid, eta_ref=eta_ref_all, allocation_status=statuses, **rec,
         vehicle=vehicle.name, thruster_names=tuple(names),
         thrust_max=thrust_bounds(vehicle.thruster_params)[1],
+        thrust_min=(thrust_bounds(vehicle.thruster_params)[0]
+                    if vehicle.thruster_params.directional else np.zeros(0)),
         V_max=np.array(per_thruster(vehicle.thruster_params.V_max, m)),
         allocator=allocator.method, faults=records,
         waypoints=getattr(path, "waypoints", np.zeros((0, 3))),

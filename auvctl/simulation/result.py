@@ -179,6 +179,7 @@ RUN_FIELDS: dict[str, str] = {
     "vehicle": "vehicle name",
     "thruster_names": "thruster names, T1..Tm",
     "thrust_max": "thrust bound of each thruster at the voltage limit [N]",
+    "thrust_min": "lower thrust bound of each thruster, if not -thrust_max [N]",
     "V_max": "voltage limit of each thruster [V]",
     "allocator": "allocator name (auvctl.allocation.ALLOCATOR_NAMES)",
     "faults": "the run's faults (FaultRecord)",
@@ -223,6 +224,9 @@ class SimulationResult:
         Thruster names; ``T1..Tm`` if empty.
     thrust_max : (m,) ndarray
         Thrust bound of each thruster at its voltage limit [N]; empty if unknown.
+    thrust_min : (m,) ndarray
+        Lower thrust bound of each thruster [N] where it is not ``-thrust_max`` (a
+        propeller weaker in reverse); empty otherwise.
     V_max : (m,) ndarray
         Voltage limit of each thruster [V]; empty if unknown.
     allocator : str
@@ -276,6 +280,7 @@ class SimulationResult:
     thruster_names: tuple[str, ...] = ()
     thrust_max: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     V_max: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    thrust_min: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     allocator: str = ""
     faults: tuple[FaultRecord, ...] = ()
     waypoints: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
@@ -294,7 +299,7 @@ class SimulationResult:
             raise InputError(f"thruster_names: expected {m} names (one per column of n), "
                              f"got {len(names)}")
         object.__setattr__(self, "thruster_names", names)
-        for name in ("thrust_max", "V_max"):
+        for name in ("thrust_max", "V_max", "thrust_min"):
             arr = np.asarray(getattr(self, name), dtype=float).reshape(-1)
             if arr.size not in (0, m):
                 raise InputError(f"{name}: expected {m} values (one per thruster) or none, "
@@ -464,6 +469,7 @@ class SimulationResult:
         """The typed facts of the run (:data:`RUN_FIELDS`) as plain JSON-able values."""
         return {"vehicle": self.vehicle, "thruster_names": list(self.thruster_names),
                 "thrust_max": self.thrust_max.tolist(), "V_max": self.V_max.tolist(),
+                "thrust_min": self.thrust_min.tolist(),
                 "allocator": self.allocator, "faults": [f.to_dict() for f in self.faults],
                 "waypoints": self.waypoints.tolist(), "health_estimator": self.health_estimator,
                 "wall_time_s": self.wall_time_s, "completed": self.completed,
@@ -567,6 +573,7 @@ class SimulationResult:
                 "thruster_names": tuple(run.get("thruster_names") or ()),
                 "thrust_max": np.array(run.get("thrust_max") or [], dtype=float),
                 "V_max": np.array(run.get("V_max") or [], dtype=float),
+                "thrust_min": np.array(run.get("thrust_min") or [], dtype=float),
                 "allocator": str(run.get("allocator", "")),
                 "faults": tuple(FaultRecord.from_dict(f) for f in run.get("faults") or ()),
                 "waypoints": np.array(run.get("waypoints") or np.zeros((0, 3)), dtype=float),

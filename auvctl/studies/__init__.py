@@ -204,6 +204,7 @@ STUDIES: list[str] = [
     "fault_tolerance",
     "case2_sweep",
     "fault_map",
+    "bluerov2_t200",
 ]
 
 
