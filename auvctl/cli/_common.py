@@ -342,6 +342,31 @@ def add_vehicle_argument(parser: argparse.ArgumentParser, default: str | None = 
                             help=argparse.SUPPRESS)
 
 
+def add_problem_argument(parser: argparse.ArgumentParser) -> None:
+    """``--problem NAME|FILE``: a raw allocation problem instead of a vehicle."""
+    parser.add_argument("--problem", default=None, metavar="NAME|FILE",
+                        help="a raw allocation problem instead of a vehicle: a built-in one "
+                             "(admire, px4-quad-x, paparazzi-4x6; 'auvctl list problems') or "
+                             "a TOML file with B (a list of rows), lower, upper and optional "
+                             "names, dof_names, weights, unit, name, source")
+
+
+def allocation_target(args: argparse.Namespace):
+    """The vehicle (``--vehicle``) or raw problem (``--problem``) a command works on, and
+    whether it is a raw problem; both given is refused in one line."""
+    from ..exceptions import InputError
+
+    if getattr(args, "problem", None) is not None:
+        if args.vehicle is not None or getattr(args, "vehicle_positional", None) is not None:
+            raise InputError("give --vehicle or --problem, not both")
+        from ..allocation import load_problem
+
+        return load_problem(args.problem), True
+    from ..params import load_vehicle
+
+    return load_vehicle(vehicle_arg(args)), False
+
+
 def vehicle_arg(args: argparse.Namespace) -> str | None:
     """The vehicle asked for: ``--vehicle``, else an old positional one (with a note),
     else the command's default."""

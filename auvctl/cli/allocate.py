@@ -9,6 +9,7 @@ from ._common import (
     add_failed_argument,
     add_format_arguments,
     add_method_argument,
+    add_problem_argument,
     add_vehicle_argument,
     failed_text,
     method_names,
@@ -65,11 +66,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="demanded X Y Z [N] and K M N [N m], body frame (with --problem: one "
                         "value per row of B)")
     add_vehicle_argument(p)
-    p.add_argument("--problem", default=None, metavar="NAME|FILE",
-                   help="a raw allocation problem instead of a vehicle: a built-in one "
-                        "(admire, px4-quad-x, paparazzi-4x6; 'auvctl list problems') or a "
-                        "TOML file with B (a list of rows), lower, upper and optional names, "
-                        "dof_names, weights, unit, name, source")
+    add_problem_argument(p)
     add_failed_argument(p)
     add_method_argument(p, "all", extra=("all",))
     p.add_argument("--units", choices=("thrust", "pwm"), default="thrust",
