@@ -173,13 +173,14 @@ class FastQPAllocator(QPBase):
         model = d["daqp"]
         if model is None:  # pragma: no cover
             return self._fallback(tau, s, "DAQP set-up failed", "setup failed")
-        model.update(f=d["G"] @ tau)
+        f0 = s.data["qp"].f0  # a preferred value's linear term (0 without one)
+        model.update(f=d["G"] @ tau + f0)
         x, _, flag, _ = model.solve()
         if flag >= 1:
             return x * d["S"], None, "", "optimal"
         # Retry once from an empty working set before giving up.
         m = self.m
-        model.update(f=d["G"] @ tau, sense=np.zeros(m, dtype=np.int32))
+        model.update(f=d["G"] @ tau + f0, sense=np.zeros(m, dtype=np.int32))
         x, _, flag2, _ = model.solve()
         if flag2 >= 1 and np.all(np.isfinite(x)):
             return x * d["S"], None, "", "optimal (after a cold restart)"

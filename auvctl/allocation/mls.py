@@ -171,8 +171,10 @@ class MinimalLSAllocator(SequentialLSAllocator):
         d = s.data
         S, T_ref = d["S"], d["T_ref"]
         # Scaled bounds lb / S and ub / S: exactly -1 and 1 when the bounds are symmetric.
+        pref = self.problem.preferred_within(s.lb, s.ub, s.working)
+        xd = np.zeros(J.size) if pref is None else pref[J] / S  # u_p: the effort's target
         x, it, ok = minimal_ls(d["A"], self.dof_weights * tau / T_ref, s.lb[J] / S,
-                               s.ub[J] / S, d["w"], np.zeros(J.size), self.max_iter)
+                               s.ub[J] / S, d["w"], xd, self.max_iter)
         T = np.zeros(self.m)
         T[J] = x * S
         raw = f"{it} iteration{'s' if it != 1 else ''}"

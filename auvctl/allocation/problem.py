@@ -106,6 +106,12 @@ class AllocationProblem:
         The vehicle the problem comes from (set by :meth:`from_vehicle`): its thruster
         model gives the bounds under a voltage limit and the voltage map. ``None`` for a raw
         problem.
+    preferred : (m,) array_like, optional
+        Preferred actuator values ``u_p`` within the bounds (Paparazzi's ``u_pref``): the
+        secondary objective of the methods that have one (``sls``, ``mls``: the effort
+        ``||W^1/2 (u - u_p)||``; ``qp``, ``fast-qp``: the regulariser
+        ``||L (u - u_p)||``) pulls toward it instead of 0. ``None``: 0. A failed actuator
+        stays at 0; under a health state whose bounds exclude it, it is clipped to them.
     caps : (2, m) array_like, optional
         For a vehicle's problem, the per-thruster ``thrust_min_N``/``thrust_max_N`` of its
         file (``-inf``/``inf`` where none is given), applied under every health state.
@@ -139,6 +145,7 @@ class AllocationProblem:
     unit: str = "N"
     vehicle: Vehicle | None = field(default=None, repr=False)
     caps: NDArray[np.float64] | None = field(default=None, repr=False)
+    preferred: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         B = _float_array(self.B, "B")
@@ -186,6 +193,19 @@ class AllocationProblem:
                 raise InputError(f"AllocationProblem {self.name!r}: weights: expected {m} "
                                  f"finite positive weights, got {w.tolist()}")
             w = _readonly(w)
+        pref = None
+        if self.preferred is not None:
+            pref = _float_array(self.preferred, "preferred")
+            if pref.shape != (m,) or not np.all(np.isfinite(pref)):
+                raise InputError(f"AllocationProblem {self.name!r}: preferred: expected {m} "
+                                 f"finite values (one per actuator), got {pref.tolist()}")
+            bad = np.flatnonzero((pref < lo) | (pref > hi))
+            if bad.size:
+                i = int(bad[0])
+                raise InputError(f"AllocationProblem {self.name!r}: preferred: expected a "
+                                 f"value within the bounds of actuator {i + 1} [{lo[i]:g}, "
+                                 f"{hi[i]:g}], got {pref[i]:g}")
+            pref = _readonly(pref)
         caps = None
         if self.caps is not None:
             caps = _float_array(self.caps, "caps")
@@ -200,6 +220,15 @@ class AllocationProblem:
         object.__setattr__(self, "dof_names", dof_names)
         object.__setattr__(self, "weights", w)
         object.__setattr__(self, "caps", caps)
+        object.__setattr__(self, "preferred", pref)
+
+    def preferred_within(self, lb: NDArray[np.float64], ub: NDArray[np.float64],
+                         working: NDArray[np.bool_]) -> NDArray[np.float64] | None:
+        """:attr:`preferred` for one health state: clipped to its bounds ``lb, ub``, 0 for
+        an actuator that is not ``working``; ``None`` without a preferred value."""
+        if self.preferred is None:
+            return None
+        return np.where(working, np.clip(self.preferred, lb, ub), 0.0)
 
     # -- constructors ----------------------------------------------------------------------
     @classmethod
@@ -311,10 +340,11 @@ def parse_problem(data: dict, source_name: str = "<problem>") -> AllocationProbl
     names = top.raw("names", None)
     dof_names = top.raw("dof_names", None)
     weights = top.vector("weights", None, None, positive=True)
+    preferred = top.vector("preferred", None, None)
     top.finish()
     try:
         return AllocationProblem(B, lower, upper, names=names, dof_names=dof_names,
-                                 weights=weights, name=name, unit=unit)
+                                 weights=weights, name=name, unit=unit, preferred=preferred)
     except InputError as exc:
         raise ParameterError(f"{source_name}: {exc}") from None
 

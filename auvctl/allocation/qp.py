@@ -194,6 +194,7 @@ class QPFormulation:
         self, B: NDArray[np.float64], s: AllocationSetup, weights: NDArray[np.float64],
         dof_weights: NDArray[np.float64], epsilon: float,
         regularization: Literal["null", "full"], T_ref: float,
+        preferred: NDArray[np.float64] | None = None,
     ) -> None:
         m = B.shape[1]
         J = s.idx
@@ -220,6 +221,12 @@ class QPFormulation:
         self.H = 2.0 * (self.M.T @ self.M + self.R.T @ self.R)
         self.H = 0.5 * (self.H + self.H.T)
         self.G = -2.0 * self.M.T * (dof_weights[None, :] / T_ref)
+        # A preferred value u_p (AllocationProblem.preferred) moves the regulariser's
+        # centre: eps ||L (T - T_p)||^2 adds f0 = -2 R^T R x_p to the linear term.
+        self.T_p = np.zeros(m) if preferred is None else np.asarray(preferred, dtype=float)
+        self.x_p = np.where(s.working, self.T_p / S1, 0.0)
+        self.f0 = (np.zeros(m) if preferred is None
+                   else -2.0 * self.R.T @ (self.R @ self.x_p))
 
     def objective(self, T: NDArray[np.float64], tau: NDArray[np.float64], B: NDArray[np.float64]
                   ) -> float:
@@ -235,7 +242,7 @@ class QPFormulation:
             Configuration matrix.
         """
         r = self.D * (B @ T - tau)
-        return float(r @ r + self.epsilon * np.sum((self.L @ T) ** 2))
+        return float(r @ r + self.epsilon * np.sum((self.L @ (T - self.T_p)) ** 2))
 
     def kkt_violation(self, T: NDArray[np.float64], tau: NDArray[np.float64],
                       tol: float = 1e-9) -> float:
@@ -263,7 +270,7 @@ class QPFormulation:
         """
         S = np.where(self.S > 0, self.S, 1.0)
         x = np.where(self.S > 0, T / S, 0.0)
-        g = self.H @ x + self.G @ tau
+        g = self.H @ x + self.G @ tau + self.f0
         upper = x >= self.xu - tol
         lower = x <= self.xl + tol
         free = ~(upper | lower)
@@ -304,7 +311,7 @@ class QPFormulation:
         """
         S = np.where(self.S > 0, self.S, 1.0)
         x = np.where(self.S > 0, T / S, 0.0)
-        f = self.G @ tau
+        f = self.G @ tau + self.f0
         upper = x >= self.xu - active_tol
         lower = x <= self.xl + active_tol
         free = ~(upper | lower)
@@ -357,7 +364,8 @@ class QPBase(Allocator):
         P[s.idx] = weighted_pinv(self.B[:, s.idx], self.weights[s.idx], self.dof_weights)
         s.data["P"] = P
         s.data["qp"] = QPFormulation(self.B, s, self.weights, self.dof_weights, self.epsilon,
-                                     self.regularization, self.T_ref)
+                                     self.regularization, self.T_ref,
+                                     self.problem.preferred_within(s.lb, s.ub, s.working))
 
     def formulation(self, health: ThrusterHealth | None = None) -> QPFormulation:
         """The :class:`QPFormulation` of a health state (healthy if ``None``).
@@ -436,7 +444,13 @@ class QPAllocator(QPBase):
         self._M = cp.Parameter((n, m), name="M")
         self._R = cp.Parameter((m, m), name="R")
         self._t = cp.Parameter(n, name="tau_scaled")
-        objective = cp.sum_squares(self._M @ self._x - self._t) + cp.sum_squares(self._R @ self._x)
+        if self.problem.preferred is None:
+            self._rp = None
+            reg = cp.sum_squares(self._R @ self._x)
+        else:  # the regulariser centred on u_p: ||R x - R x_p||
+            self._rp = cp.Parameter(m, name="R_x_preferred")
+            reg = cp.sum_squares(self._R @ self._x - self._rp)
+        objective = cp.sum_squares(self._M @ self._x - self._t) + reg
         if self.problem.symmetric:
             box = [self._x >= -1.0, self._x <= 1.0]
             self._xl = self._xu = None
@@ -496,6 +510,8 @@ class QPAllocator(QPBase):
         if self._loaded is not s:
             self._M.value = q.M
             self._R.value = q.R
+            if self._rp is not None:
+                self._rp.value = q.R @ q.x_p
             if self._xl is not None:
                 self._xl.value = q.xl
                 self._xu.value = q.xu

@@ -207,7 +207,9 @@ class SequentialLSAllocator(Allocator):
 
     def _solve(self, tau: NDArray[np.float64], s: AllocationSetup
                ) -> tuple[NDArray[np.float64], str | None, str, str]:
-        T, info = self.solve_scaled(tau, s, s.lb, s.ub, np.zeros(self.m))
+        pref = self.problem.preferred_within(s.lb, s.ub, s.working)
+        T, info = self.solve_scaled(tau, s, s.lb, s.ub, np.zeros(self.m) if pref is None
+                                    else pref)
         if not info.ok:
             return T, "inaccurate", f"{info.status}; the error phase's thrust is used", \
                 info.status
