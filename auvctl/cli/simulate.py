@@ -70,8 +70,10 @@ def run(args: argparse.Namespace) -> int:
     out_arg = (args.out if args.out != _OUT_DEFAULT
                else f"out/simulate/{check_name(scenario.name, 'scenario name')}")
     files = ["result.npz", "result.json", "result.csv"]
+    # ESC-driven thrusters: also the PWM commands.
+    figures = _FIGURES + (("pwm",) if scenario.vehicle.has_esc else ())
     if not args.no_figures:
-        files += [f"{name}.{ext}" for name in _FIGURES for ext in ("png", "svg")]
+        files += [f"{name}.{ext}" for name in figures for ext in ("png", "svg")]
     out = prepare_out_dir(out_arg, files, args.overwrite, what="a simulation")
 
     warning = None if args.no_loop_check else _loop_warning(scenario)
@@ -92,11 +94,13 @@ def run(args: argparse.Namespace) -> int:
         result.to_csv(staging / "result.csv")
         if not args.no_figures:
             from ..plotting._style import save_figure
-            from ..plotting.simulation import error_plot, path_plot, thrust_plot
+            from ..plotting.simulation import error_plot, path_plot, pwm_plot, thrust_plot
 
             save_figure(path_plot(result).figure, staging / "path")
             save_figure(thrust_plot(result), staging / "thrust")
             save_figure(error_plot(result), staging / "error")
+            if "pwm" in figures:
+                save_figure(pwm_plot(result), staging / "pwm")
     written = [str(out / name) for name in files]
 
     metrics = result.metrics()
