@@ -25,6 +25,7 @@ from .identification import (
     ThrusterModel,
     duty_to_pwm,
     load_thruster_model,
+    pwm_to_thrust,
 )
 from .mass import added_mass_matrix, rigid_body_mass_matrix
 from .thruster import ThrusterParams
@@ -173,6 +174,27 @@ class Vehicle:
                 "model ([thruster_model] file = ...); its thrusters are voltage-driven")
         return duty_to_pwm(self.thruster_model.esc,
                            np.asarray(voltage, dtype=float) / self.supply_V)
+
+    def pwm_to_thrust(self, pwm_us: ArrayLike) -> NDArray[np.float64]:
+        """Steady thrust [N] of this vehicle's ESC-driven thrusters for PWM commands [us]
+        at its supply voltage (:func:`auvctl.identification.pwm_to_thrust`).
+
+        Raises
+        ------
+        InputError
+            If the thrusters have no ESC model, or a command lies outside the ESC's range
+            (1100 to 1900 us for the T200): the identified curve ends there.
+        """
+        if self.thruster_model is None:
+            self.pwm_commands(0.0)  # raises the no-ESC error
+        model = self.thruster_model
+        u = np.asarray(pwm_us, dtype=float)
+        lo, hi = model.pwm_min_us, model.pwm_max_us
+        bad = ~np.isfinite(u) | (u < lo) | (u > hi)
+        if np.any(bad):
+            raise InputError(f"vehicle {self.name!r}: PWM command: expected {lo:g} to {hi:g} "
+                             f"us (the ESC's range), got {float(u[bad].flat[0]):g} us")
+        return pwm_to_thrust(model, u, self.supply_V)
 
     @property
     def weight(self) -> float:

@@ -237,3 +237,14 @@ def test_supply_current_detection_on_the_t200_vehicle():
         else:
             assert len(found) == 1 and found[0][0] == 0, (kind, found)
             assert 20.0 < found[0][1] <= 21.5, (kind, found)
+
+
+def test_pwm_to_thrust_refuses_commands_outside_the_esc_range(vehicle, model):
+    np.testing.assert_allclose(vehicle.pwm_to_thrust([1100.0, 1500.0, 1900.0]),
+                               [*thrust_limits(model, SUPPLY)[:1], 0.0,
+                                thrust_limits(model, SUPPLY)[1]], rtol=1e-12)
+    for bad in (1050.0, 1950.0, float("nan")):
+        with pytest.raises(InputError, match="expected 1100 to 1900 us"):
+            vehicle.pwm_to_thrust([1500.0, bad])
+    with pytest.raises(InputError, match="ESC model"):
+        load_vehicle("paper-auv").pwm_to_thrust([1500.0])
