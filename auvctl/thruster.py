@@ -31,8 +31,6 @@ an AUV", Eqs. 4-13 and Table I. Healey et al. (1995); Whitcomb & Yoerger (1995).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -40,13 +38,16 @@ from ._jit import python
 from .exceptions import InputError, ParameterError
 from .rotor import (
     armature_current_coef,
+    directional_law,
     driver_voltage_coef,
     rotor_rk4,
     rotor_speed_grid,
     signed_square,
     speed_for_thrust_coef,
+    speed_for_thrust_dir,
     steady_voltage_coef,
 )
+from .thruster_params import ThrusterParams, per_thruster
 
 __all__ = [
     "ThrusterParams",
@@ -68,124 +69,19 @@ __all__ = [
     "rotor_speed_zoh",
     "rotor_step",
     "voltage_coefficients",
+    "voltage_coefficient_rev",
+    "friction_torque",
     "per_thruster",
     "TWO_PI",
 ]
 
+def _given(value: ArrayLike | None, default: ArrayLike) -> ArrayLike:
+    return default if value is None else value
+
+
 #: ``2 pi`` [rad/rev]: speeds are in rev/s, the motor equations in rad/s.
 TWO_PI = 2.0 * np.pi
 
-
-def per_thruster(x: ArrayLike, m: int) -> NDArray[np.float64]:
-    """A scalar or ``(m,)`` parameter as a read-only ``(m,)`` float array (one per thruster).
-
-    Parameters
-    ----------
-    x : float or (m,) array_like
-        A parameter such as a field of :class:`ThrusterParams`.
-    m : int
-        Number of thrusters.
-
-    Returns
-    -------
-    (m,) ndarray
-        A broadcast view; copy it (``np.array``) before writing.
-    """
-    a = np.asarray(x, dtype=float)
-    if a.shape == (m,):  # already one per thruster: a read-only view, without broadcasting
-        view = a.view()
-        view.flags.writeable = False
-        return view
-    return np.broadcast_to(a, (m,))
-
-
-@dataclass(frozen=True)
-class ThrusterParams:
-    """Parameters of a DC-motor + propeller thruster (paper Table I).
-
-    Each field is a float, or an ``(m,)`` array holding one value per thruster.
-
-    Attributes
-    ----------
-    Ra : float or (m,) ndarray
-        Armature resistance [ohm].
-    Km : float or (m,) ndarray
-        Motor constant (torque per current, and back-EMF per rad/s) [N m/A].
-    Jp : float or (m,) ndarray
-        Moment of inertia of rotor and propeller [kg m^2].
-    Tnn : float or (m,) ndarray
-        Thrust coefficient in ``T = Tnn |n| n`` [N/rps^2].
-    Qnn : float or (m,) ndarray
-        Torque coefficient in ``Q = Qnn |n| n`` [N m/rps^2].
-    V_max : float or (m,) ndarray
-        Supply voltage limit; the input saturates at ``+-V_max`` [V].
-    I_max : float or (m,) ndarray or None, default None
-        Current limit of the driver [A], positive (``inf`` for a thruster without one): the
-        driver lowers ``|V|`` so that ``|i_a| <= I_max``
-        (:func:`auvctl.rotor.driver_voltage_coef`). ``None``: no limit (the paper's driver).
-        Vehicle files give it as ``I_max`` in ``[thruster_model]`` or per thruster.
-    """
-
-    Ra: ArrayLike
-    Km: ArrayLike
-    Jp: ArrayLike
-    Tnn: ArrayLike
-    Qnn: ArrayLike
-    V_max: ArrayLike
-    I_max: ArrayLike | None = None
-
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            if f.name == "I_max":
-                if self.I_max is not None:
-                    value = np.asarray(self.I_max, dtype=float)
-                    if np.any(np.isnan(value)) or np.any(value <= 0):
-                        raise ParameterError(
-                            f"thruster parameter I_max: expected positive values [A] (inf "
-                            f"for no limit), got {value.tolist()}")
-                    object.__setattr__(self, "I_max", value if value.ndim else float(value))
-                continue
-            value = np.asarray(getattr(self, f.name), dtype=float)
-            if not np.all(np.isfinite(value)) or np.any(value <= 0):
-                raise ParameterError(
-                    f"thruster parameter {f.name}: expected positive finite values, "
-                    f"got {value.tolist()}"
-                )
-            object.__setattr__(self, f.name, value if value.ndim else float(value))
-
-    @property
-    def size(self) -> int:
-        """Number of thrusters the arrays describe (1 when every field is a scalar)."""
-        return int(max(np.size(getattr(self, f.name)) for f in fields(self)
-                       if getattr(self, f.name) is not None))
-
-    def take(self, index: ArrayLike) -> ThrusterParams:
-        """Return the parameters of the thrusters selected by ``index`` (0-based)."""
-        idx = np.asarray(index)
-        return ThrusterParams(
-            **{
-                f.name: None if getattr(self, f.name) is None
-                else per_thruster(getattr(self, f.name), self.size)[idx]
-                for f in fields(self)
-            }
-        )
-
-    def current_limit(self, m: int) -> NDArray[np.float64]:
-        """The driver's current limit of each of ``m`` thrusters [A], ``inf`` where none.
-
-        Parameters
-        ----------
-        m : int
-            Number of thrusters.
-
-        Returns
-        -------
-        (m,) ndarray
-            A new array (``inf`` for every thruster when :attr:`I_max` is ``None``).
-        """
-        if self.I_max is None:
-            return np.full(m, np.inf)
-        return np.array(per_thruster(self.I_max, m))
 
 
 def armature_current(n: ArrayLike, V: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
@@ -286,6 +182,9 @@ def thrust(n: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
     ndarray
         Thrust [N].
     """
+    if p.directional:
+        return python(directional_law)(np.asarray(n, dtype=float), p.Tnn, _given(p.Tnn_rev, p.Tnn),
+                                       _given(p.Tn3, 0.0), _given(p.Tn3_rev, 0.0))
     return python(signed_square)(np.asarray(n, dtype=float), p.Tnn)
 
 
@@ -304,7 +203,26 @@ def propeller_torque(n: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
     ndarray
         Load torque [N m].
     """
+    if p.Qnn_rev is not None:
+        return python(directional_law)(np.asarray(n, dtype=float), p.Qnn, p.Qnn_rev, 0.0, 0.0)
     return python(signed_square)(np.asarray(n, dtype=float), p.Qnn)
+
+
+def friction_torque(n: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
+    """Viscous friction torque of the motor ``2 pi B_visc n`` [N m] (0 without
+    ``B_visc``) for speed ``n`` [rps].
+
+    Parameters
+    ----------
+    n : float or (m,) array_like
+        Propeller speed [rps].
+    p : ThrusterParams
+        Thruster parameters.
+    """
+    n = np.asarray(n, dtype=float)
+    if p.B_visc is None:
+        return np.zeros_like(n)
+    return TWO_PI * p.B_visc * n
 
 
 def electrical_power(n: ArrayLike, V: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
@@ -350,6 +268,9 @@ def thruster_rhs(t: float, n: ArrayLike, V: ArrayLike, p: ThrusterParams) -> NDA
     (m,) ndarray
         ``dn/dt`` [rps/s].
     """
+    if p.B_visc is not None:
+        return ((motor_torque(n, V, p) - propeller_torque(n, p) - friction_torque(n, p))
+                / (TWO_PI * p.Jp))
     return (motor_torque(n, V, p) - propeller_torque(n, p)) / (TWO_PI * p.Jp)
 
 
@@ -371,7 +292,11 @@ def steady_voltage(n: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
     ndarray
         Voltage [V].
     """
-    return python(steady_voltage_coef)(np.asarray(n, dtype=float), *voltage_coefficients(p))
+    n = np.asarray(n, dtype=float)
+    k1, k2 = voltage_coefficients(p)
+    if p.directional:
+        k2 = np.where(n >= 0, k2, voltage_coefficient_rev(p))
+    return python(steady_voltage_coef)(n, k1, k2)
 
 
 def voltage_coefficients(p: ThrusterParams) -> tuple[ArrayLike, ArrayLike]:
@@ -387,7 +312,21 @@ def voltage_coefficients(p: ThrusterParams) -> tuple[ArrayLike, ArrayLike]:
     -------
     k1, k2 : float or (m,) ndarray
     """
+    if p.B_visc is not None:  # viscous friction adds Ra (2 pi B n) / Km to the voltage
+        return TWO_PI * p.Km + TWO_PI * p.B_visc * p.Ra / p.Km, p.Ra * p.Qnn / p.Km
     return TWO_PI * p.Km, p.Ra * p.Qnn / p.Km
+
+
+def voltage_coefficient_rev(p: ThrusterParams) -> ArrayLike:
+    """``k2`` of :func:`voltage_coefficients` in reverse, ``Ra Qnn_rev / Km`` [V/rps^2]
+    (``k2`` itself without ``Qnn_rev``).
+
+    Parameters
+    ----------
+    p : ThrusterParams
+        Thruster parameters (scalars or ``(m,)`` arrays).
+    """
+    return p.Ra * _given(p.Qnn_rev, p.Qnn) / p.Km
 
 
 def steady_speed(V: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
@@ -411,6 +350,10 @@ def steady_speed(V: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
         Speed [rps].
     """
     V = np.asarray(V, dtype=float)
+    if p.directional:  # k2 of the direction of V, k1 with friction
+        b, a = voltage_coefficients(p)
+        a = np.where(V >= 0, a, voltage_coefficient_rev(p))
+        return np.sign(V) * 2.0 * np.abs(V) / (b + np.sqrt(b * b + 4.0 * a * np.abs(V)))
     a = p.Ra * p.Qnn / p.Km
     b = TWO_PI * p.Km
     return np.sign(V) * 2.0 * np.abs(V) / (b + np.sqrt(b * b + 4.0 * a * np.abs(V)))
@@ -431,6 +374,18 @@ def thrust_to_speed(T: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
     ndarray
         Speed [rps].
     """
+    if p.directional:  # the cubic of auvctl.rotor.speed_for_thrust_dir, element by element
+        Tnn_rev = _given(p.Tnn_rev, p.Tnn)
+        T, inv_p, inv_n, r_p, r_n = np.broadcast_arrays(
+            np.asarray(T, dtype=float), 1.0 / np.asarray(p.Tnn), 1.0 / np.asarray(Tnn_rev),
+            np.asarray(_given(p.Tn3, 0.0)) / p.Tnn,
+            np.asarray(_given(p.Tn3_rev, 0.0)) / np.asarray(Tnn_rev))
+        out = np.empty(T.shape)
+        flat = out.reshape(-1)
+        for j, args in enumerate(zip(T.ravel(), inv_p.ravel(), inv_n.ravel(), r_p.ravel(),
+                                     r_n.ravel(), strict=True)):
+            flat[j] = python(speed_for_thrust_dir)(*args)
+        return out
     return python(speed_for_thrust_coef)(np.asarray(T, dtype=float), 1.0 / p.Tnn)
 
 
@@ -488,13 +443,16 @@ def thrust_bounds(
     Returns
     -------
     T_min, T_max : (m,) ndarray
-        Lower and upper thrust bounds [N]; symmetric because the model is odd in ``n``.
+        Lower and upper thrust bounds [N]; symmetric because the model is odd in ``n``,
+        except for a propeller with coefficients per direction.
     """
     V_limit = per_thruster(p.V_max if V_limit is None else V_limit, p.size)
     if np.any(V_limit < 0) or not np.all(np.isfinite(V_limit)):
         raise InputError(f"V_limit [V]: expected non-negative finite values, got "
                          f"{V_limit.tolist()}")
     T_max = voltage_to_thrust(V_limit, p) * np.ones(p.size)
+    if p.directional:  # a propeller weaker (or stronger) in reverse: its own reverse bound
+        return voltage_to_thrust(-V_limit, p) * np.ones(p.size), T_max
     return -T_max, T_max
 
 
@@ -502,7 +460,8 @@ def time_constant(n0: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
     """Small-signal time constant of the rotor speed about speed ``n0`` [rps] [s].
 
     Linearising Eq. 11 gives ``2 pi Jp d(dn)/dt = -(2 pi Km^2/Ra + 2 Qnn |n0|) dn + (Km/Ra) dV``,
-    so ``tau = 2 pi Jp / (2 pi Km^2 / Ra + 2 Qnn |n0|)``.
+    so ``tau = 2 pi Jp / (2 pi Km^2 / Ra + 2 Qnn |n0|)``; with viscous friction ``B_visc``
+    the denominator gains ``2 pi B_visc``, and ``Qnn`` is that of the direction of ``n0``.
 
     Parameters
     ----------
@@ -517,6 +476,10 @@ def time_constant(n0: ArrayLike, p: ThrusterParams) -> NDArray[np.float64]:
         Time constant [s].
     """
     n0 = np.asarray(n0, dtype=float)
+    if p.directional:
+        Qnn = np.where(n0 >= 0, p.Qnn, _given(p.Qnn_rev, p.Qnn))
+        friction = TWO_PI * np.asarray(_given(p.B_visc, 0.0))
+        return TWO_PI * p.Jp / (TWO_PI * p.Km**2 / p.Ra + friction + 2.0 * Qnn * np.abs(n0))
     return TWO_PI * p.Jp / (TWO_PI * p.Km**2 / p.Ra + 2.0 * p.Qnn * np.abs(n0))
 
 
@@ -547,6 +510,8 @@ def rotor_coefficients(
     Km, Jp, Qnn = per_thruster(p.Km, m), per_thruster(p.Jp, m), per_thruster(p.Qnn, m)
     a = Km / (TWO_PI * Jp * Ra)
     b = Km**2 / (Jp * Ra)
+    if p.B_visc is not None:  # viscous friction 2 pi B n adds B / Jp
+        b = b + per_thruster(p.B_visc, m) / Jp
     c = torque_scale * Qnn / (TWO_PI * Jp)
     return a, b, c
 

@@ -34,8 +34,8 @@ from ..exceptions import InputError, ParameterError
 from ..thruster import TWO_PI
 
 __all__ = ["EscParams", "MotorParams", "PropellerParams", "ThrusterModel", "SteadyState",
-           "duty_cycle", "steady_state", "bench_curve", "pwm_to_thrust", "thrust_to_pwm",
-           "thrust_limits", "BENCH_PWM_US"]
+           "duty_cycle", "duty_to_pwm", "esc_supply_current", "steady_state", "bench_curve",
+           "pwm_to_thrust", "thrust_to_pwm", "thrust_limits", "BENCH_PWM_US"]
 
 #: The bench's command grid: 1100 to 1900 us in 4 us steps (201 commands).
 BENCH_PWM_US = np.arange(1100.0, 1900.0 + 1e-9, 4.0)
@@ -306,13 +306,32 @@ def steady_state(model: ThrusterModel, pwm_us: ArrayLike, supply_V: ArrayLike) -
     kT3 = _side(forward, p.thrust_speed_fwd_N_per_rps3, p.thrust_speed_rev_N_per_rps3)
     sign = np.sign(d)
     if model.esc.supply_current:
-        current = np.abs(d) * i_m + model.esc.quiescent_current_A
+        current = esc_supply_current(np.abs(d), i_m, model.esc.quiescent_current_A)
     else:
         current = i_m
     return SteadyState(pwm_us=u.astype(float), supply_V=V_s.astype(float), duty=d,
                        motor_voltage_V=sign * V_m, speed_rps=sign * n,
                        motor_current_A=sign * i_m, current_A=current,
                        thrust_N=sign * (kT * n * n + kT3 * n ** 3))
+
+
+def esc_supply_current(duty: ArrayLike, motor_current: ArrayLike,
+                       quiescent_current_A: float) -> NDArray[np.float64]:
+    """Current drawn from the supply by an ESC, ``I_s = d i_m + I_0`` [A] (step 4 of the
+    module docstring: the power balance ``V_s I_s = d V_s i_m`` plus the ESC's own draw).
+
+    Parameters
+    ----------
+    duty : array_like
+        Duty cycle ``d`` [-], signed (with a signed motor current; negative products are
+        regeneration) or its magnitude (with the current's magnitude).
+    motor_current : array_like
+        Motor current ``i_m`` [A].
+    quiescent_current_A : float
+        ``I_0`` [A] (:attr:`EscParams.quiescent_current_A`).
+    """
+    return (np.asarray(duty, dtype=float) * np.asarray(motor_current, dtype=float)
+            + quiescent_current_A)
 
 
 def bench_curve(model: ThrusterModel, supply_V: float,
@@ -434,9 +453,38 @@ def thrust_to_pwm(model: ThrusterModel, thrust_N: ArrayLike,
     torque = kQ * n * n + TWO_PI * m.viscous_friction_Nm_s_per_rad * n + m.coulomb_friction_Nm
     V_m = Ra * torque / Km + TWO_PI * Km * n
     g = _side(forward, esc.duty_gain_fwd, esc.duty_gain_rev)
+    return np.where(T == 0, esc.neutral_us,
+                    duty_to_pwm(esc, np.sign(T) * np.minimum(V_m / V_s, g)))
+
+
+def duty_to_pwm(esc: EscParams, duty: ArrayLike) -> NDArray[np.float64]:
+    """Command [us] for a signed duty cycle: the inverse of :func:`duty_cycle`.
+
+    Duty 0 gives the neutral command; a duty of either sign the command just outside the
+    dead band on its side (``x = 0``) up to full command at the duty gain, solving
+    ``x + q x (1 - x) = |d| / g`` for ``x`` in ``[0, 1]``. Duties beyond the gain give
+    full command.
+
+    Parameters
+    ----------
+    esc : EscParams
+        The ESC.
+    duty : array_like
+        Signed duty cycles [-] (``motor voltage / supply voltage``).
+
+    Returns
+    -------
+    ndarray
+        Commands [us].
+    """
+    d = np.asarray(duty, dtype=float)
+    if not np.all(np.isfinite(d)):
+        raise InputError("duty: expected finite duty cycles")
+    forward = d > 0
+    g = _side(forward, esc.duty_gain_fwd, esc.duty_gain_rev)
     q = _side(forward, esc.duty_curvature_fwd, esc.duty_curvature_rev)
-    r = np.clip(V_m / V_s / g, 0.0, 1.0)  # x + q x (1 - x) = r, solved for x in [0, 1]
+    r = np.clip(np.abs(d) / g, 0.0, 1.0)  # x + q x (1 - x) = r, solved for x in [0, 1]
     x = 2.0 * r / ((1.0 + q) + np.sqrt(np.maximum((1.0 + q) ** 2 - 4.0 * q * r, 0.0)))
     db = _side(forward, esc.dead_band_fwd_us, esc.dead_band_rev_us)
     offset = db + np.clip(x, 0.0, 1.0) * (esc.span_us - db)
-    return np.where(T == 0, esc.neutral_us, esc.neutral_us + np.sign(T) * offset)
+    return np.where(d == 0, esc.neutral_us, esc.neutral_us + np.sign(d) * offset)
