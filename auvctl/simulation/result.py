@@ -10,7 +10,8 @@ values at ``t_k``.
 Files (:meth:`SimulationResult.save`, :meth:`SimulationResult.load`):
 
 ``<stem>.npz``
-    One array per signal, under the signal's name (numpy ``savez_compressed``).
+    One array per signal, under the signal's name (numpy's compressed ``.npz``, zlib
+    level 1).
 ``<stem>.json``
     ``{"format": "auvctl-simulation-result", "version": 2, "run": {...}, "metadata": {...},
     "metrics": {...}, "signals": {name: {"unit", "columns", "description"}}}``; ``run``
@@ -29,7 +30,9 @@ Frames and units: NED pose [m, rad], body velocity [m/s, rad/s], forces in the b
 from __future__ import annotations
 
 import csv
+import io
 import json
+import zipfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -502,8 +505,7 @@ class SimulationResult:
             "signals": self.signal_info(),
         }
         with staged(stem.parent, [npz.name, js.name]) as staging:
-            np.savez_compressed(staging / npz.name,
-                                **{name: getattr(self, name) for name in SIGNALS})
+            _write_npz(staging / npz.name, {name: getattr(self, name) for name in SIGNALS})
             write_text(staging / js.name, json.dumps(to_jsonable(doc), indent=2) + "\n")
         return [npz, js]
 
@@ -626,19 +628,44 @@ class SimulationResult:
         return df
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write every scalar series as CSV, one row per control instant; return the path."""
+        """Write every scalar series as CSV, one row per control instant; return the path.
+
+        Floats are written as ``%.9g``, flags as ``0``/``1``, text as it is (quoted by the
+        :mod:`csv` rules where it holds a comma, quote or line end).
+        """
         path = Path(path)
         cols = self.columns()
+        # One printf-style format per row over Python scalars (tolist): the same text as
+        # ``f"{x:.9g}"`` per value through ``csv.writer``, about twice as fast. A text
+        # column that would need quoting goes through ``csv.writer`` instead.
+        plain = all(c.dtype.kind in "fb" or not any(
+            ch in str(x) for x in c.tolist() for ch in ',"\r\n') for c in cols.values())
         with atomic_write(path, newline="") as fh:
             w = csv.writer(fh)
             w.writerow(cols.keys())
-            # Column by column on Python scalars (tolist), then row by row: the same text as
-            # formatting each numpy scalar, several times faster.
-            data = [[f"{x:.9g}" for x in c.tolist()] if c.dtype.kind == "f" else
-                    [int(x) for x in c.tolist()] if c.dtype.kind == "b" else c.tolist()
-                    for c in cols.values()]
-            w.writerows(zip(*data, strict=True))
+            if plain:
+                row = ",".join("%.9g" if c.dtype.kind == "f" else "%d" if c.dtype.kind == "b"
+                               else "%s" for c in cols.values()) + "\r\n"
+                fh.write("".join([row % values for values in
+                                  zip(*[c.tolist() for c in cols.values()], strict=True)]))
+            else:
+                data = [[f"{x:.9g}" for x in c.tolist()] if c.dtype.kind == "f" else
+                        [int(x) for x in c.tolist()] if c.dtype.kind == "b" else c.tolist()
+                        for c in cols.values()]
+                w.writerows(zip(*data, strict=True))
         return path
+
+
+def _write_npz(path: Path, arrays: dict[str, NDArray]) -> None:
+    """``numpy.savez_compressed`` at zlib level 1 (numpy's uses 6): the same ``.npz``
+    format, read by :func:`numpy.load`; float signals barely compress further (1.96 MB
+    against 1.93 MB for the paper's Case 2) and it writes in about half the time."""
+    with atomic_write(path, "wb") as fh, zipfile.ZipFile(
+            fh, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=1) as zf:
+        for name, value in arrays.items():
+            buf = io.BytesIO()
+            np.lib.format.write_array(buf, np.asanyarray(value), allow_pickle=False)
+            zf.writestr(name + ".npy", buf.getvalue())
 
 
 def _run_from_v1(metadata: dict[str, Any]) -> dict[str, Any]:
