@@ -19,6 +19,12 @@ Settings: ``eps_prox = 0`` (the Hessian is positive definite, so no proximal ite
 1e-6 x 79 N before it enters the working set). A negative exit flag (infeasible, cycling,
 iteration limit) is retried once from a cold working set; if that fails too, the result has
 status ``"fallback"`` with the clipped pseudo-inverse's thrusts.
+
+In the compiled closed loop (:mod:`auvctl.simulation.kernel`) the same QP of each health
+state (:meth:`FastQPAllocator.qp_form`) is solved by the active-set solver of
+:mod:`auvctl.allocation.box_qp`, written for Numba, with DAQP's tolerances; where it gives
+up, that instant is allocated here. DAQP is the independent reference it is tested against
+(``tests/test_box_qp.py``: the two agree to round-off).
 """
 
 from __future__ import annotations
@@ -30,7 +36,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import InputError
+from ..health import ThrusterHealth
 from ..params import Vehicle
+from .box_qp import qp_data
 from .problem import AllocationProblem
 from .qp import DEFAULT_EPSILON, QPBase, QPFormulation
 from .setup import AllocationSetup
@@ -148,6 +156,29 @@ class FastQPAllocator(QPBase):
             self.settings.update(check_daqp_settings(settings))
         super().__init__(problem, weights=weights, dof_weights=dof_weights, epsilon=epsilon,
                          regularization=regularization)
+
+    def qp_form(self, health: ThrusterHealth | None = None
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+        """The QP of one health state for the compiled solver, or None.
+
+        Returns ``(G, qp)``: the ``(m, n)`` linear-term gain (``f = G tau``) and
+        :func:`auvctl.allocation.box_qp.qp_data` of :class:`~auvctl.allocation.qp.QPFormulation`
+        (kept per health state, so its working set carries over between calls). None when
+        DAQP's settings were changed from :data:`DAQP_SETTINGS` (the compiled solver uses
+        those tolerances only), so that such a run keeps DAQP.
+
+        Parameters
+        ----------
+        health : ThrusterHealth, optional
+            Health state; healthy if omitted.
+        """
+        if self.settings != DAQP_SETTINGS:
+            return None
+        d = self.setup(health).data
+        if "box_qp" not in d:
+            q: QPFormulation = d["qp"]
+            d["box_qp"] = (np.ascontiguousarray(q.G), qp_data(q.H, q.S, q.xl, q.xu))
+        return d["box_qp"]
 
     def _prepare(self, s: AllocationSetup) -> None:
         import daqp

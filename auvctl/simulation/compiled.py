@@ -92,16 +92,23 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
     no_gain, no_data, zeros = np.zeros((m, 6)), np.zeros((kernel.ALLOC_FIELDS, m)), np.zeros(m)
     flags = kernel.FLAG_PAPER_CONTROLLER if paper else 0
 
+    no_qp = np.zeros((m + 4, m))
+
     def advance(k0: int, k1: int, fl: int, V: NDArray, T: NDArray, G: NDArray,
-                data: NDArray) -> None:
+                data: NDArray, qp: NDArray = no_qp) -> int:
+        """Run instants ``[k0, k1)``; return -1, or the instant where the QP solver gave
+        up (left for Python to allocate)."""
         code = kernel.run_intervals(k0, k1, fl, state, V, T, G, data, t_grid, eta_ref, gains,
                                     run.h, options.substeps, starts, plant, Bm, vp, limits,
-                                    log)
+                                    log, qp)
+        if code == kernel.QP_STOPPED:
+            return int(state[-1])
         if code:
             t_bad = float(state[-1])
             check_state(state[:12].tolist(), state[12:12 + m], t_bad, options)
             raise SimulationError(f"simulation diverged at t = {t_bad:.4f} s; state "
                                   f"{state_text(state[:12], state[12:12 + m])}")
+        return -1
 
     advance(0, 0, flags | kernel.FLAG_START, zeros, zeros, no_gain, no_data)
     report_every = max(1, K // 200)
@@ -118,10 +125,15 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
     preset: dict[int, str] = {}
     spans: list[tuple[int, int, AllocationSetup]] = []  # rows [a, b) allocated with a setup
     linear_form = getattr(run.allocator, "linear_form", None)  # duck-typed allocators lack it
-    form = (linear_form() if linear_form is not None and paper
-            and isinstance(run.estimator, OracleHealthEstimator) else None)
-    if form is not None:
-        fl = flags | (kernel.FLAG_ALLOCATE_SCALE if form[1] else kernel.FLAG_ALLOCATE_CLIP)
+    qp_form = getattr(run.allocator, "qp_form", None)
+    compiled = paper and isinstance(run.estimator, OracleHealthEstimator)
+    form = linear_form() if linear_form is not None and compiled else None
+    use_qp = (form is None and compiled and qp_form is not None
+              and qp_form() is not None)
+    c_tau = cols["tau_demand"]
+    if form is not None or use_qp:
+        fl = flags | (kernel.FLAG_ALLOCATE_QP if use_qp else kernel.FLAG_ALLOCATE_SCALE
+                      if form[1] else kernel.FLAG_ALLOCATE_CLIP)
         cuts = {0, K + 1} | set(range(report_every, K + 1, report_every))
         cuts |= {int(np.searchsorted(t_grid, tc, side="left"))
                  for tc in run.estimator.change_times() if t_grid[0] < tc <= t_grid[-1]}
@@ -135,15 +147,25 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
                     raise
                 stopped = (k0, stop_reason(float(t_grid[k0]), exc))
                 break
-            G, _ = linear_form(health)
-            advance(k0, k1, fl, zeros, zeros, np.ascontiguousarray(G, dtype=float),
-                    _allocation_data(setup))
+            data = _allocation_data(setup)
+            if use_qp:
+                G, qp = qp_form(health)
+            else:
+                G, qp = np.ascontiguousarray(linear_form(health)[0], dtype=float), no_qp
+            k = advance(k0, k1, fl, zeros, zeros, G, data, qp)
+            while k >= 0:  # the QP solver gave up at k: Python's allocator, then on
+                alloc = run.allocator.allocate(log[k, c_tau], health)
+                solve_time[k] = alloc.solve_time_s
+                if alloc.preset_status is not None:
+                    preset[k] = alloc.preset_status
+                advance(k, k + 1, flags | kernel.FLAG_VOLTAGE_FROM_THRUST, zeros,
+                        alloc.thrust, no_gain, data)
+                k = advance(k + 1, k1, fl, zeros, zeros, G, data, qp) if k + 1 < k1 else -1
             spans.append((k0, k1, setup))
             if k1 % report_every == 0 or k1 == K + 1:
                 report(k1)
     else:
         c_n, c_meas, c_V = cols["n"], cols["measured_current"], cols["voltage"]
-        c_tau = cols["tau_demand"]
         oracle = isinstance(run.estimator, OracleHealthEstimator)
         reconfigure = getattr(run.controller, "reconfigure", None)
         believed = None  # the health the controller was last told of

@@ -9,6 +9,7 @@ one the Python API evaluates). Python calls it through :func:`run_intervals`:
 
 - :func:`linear_allocation` -- ``T = G tau`` scaled or clipped to the bounds, and the
   voltage map (the pseudo-inverse and closed-form allocators of :mod:`auvctl.allocation`);
+  the bounded least-squares QP (``fast-qp``) is :func:`auvctl.allocation.box_qp.qp_thrusts`;
 
 - :func:`advance_piece` -- RK4 on the vehicle with the thrust taken at each stage time
   from the exact rotor solution, and the electrical energy by Simpson's rule;
@@ -47,6 +48,7 @@ import math
 import numpy as np
 
 from .._jit import jit, jit_inline
+from ..allocation.box_qp import QP_FAILED, qp_thrusts
 from ..controller import LAW_OUTPUTS, paper_law
 from ..rotor import (
     armature_current_coef,
@@ -62,12 +64,13 @@ from ..vehicle import VP_M, VP_MINV, VP_SIZE, vehicle_rhs
 
 #: The model modules whose compiled functions the loop below compiles in (directly or
 #: through each other), relative to the package root.
-MODEL_SOURCES = ("kinematics.py", "rotor.py", "vehicle.py", "controller.py")
+MODEL_SOURCES = ("kinematics.py", "rotor.py", "vehicle.py", "controller.py",
+                 "allocation/box_qp.py")
 
 #: SHA-256 of the sources of :data:`MODEL_SOURCES` (:func:`auvctl._jit.source_digest`),
 #: which the loop below compiles in (see the module docstring);
 #: ``tests/test_simulation_kernel.py`` says when it no longer matches.
-PRIMITIVES_SHA256 = "5b579f8f91465b6d9b0d1d837a4938d3ccfeef6993133e75db5e6428426bdd96"
+PRIMITIVES_SHA256 = "d2ae9554359ae9b61e687acf50b344d0782b4e46785ecaa4671caa262ab2572d"
 
 __all__ = [
     "PRIMITIVES_SHA256",
@@ -117,12 +120,18 @@ FLAG_START = 8
 #: The allocator is Python's, its thrusts in ``T_in``: compute the voltages from them with
 #: ``alloc`` (:func:`auvctl.rotor.thrust_voltage_coef`) instead of taking ``V_in``.
 FLAG_VOLTAGE_FROM_THRUST = 16
+#: The allocator is the bounded least-squares QP, solved by
+#: :func:`auvctl.allocation.box_qp.qp_thrusts` on ``qp`` with the gain ``G``.
+FLAG_ALLOCATE_QP = 32
 
 # -- divergence codes returned by :func:`run_intervals` (0: none) ---------------------------
 DIVERGED_NONFINITE = 1
 DIVERGED_SPEED = 2
 DIVERGED_RATE = 3
 DIVERGED_PITCH = 4
+#: Not a divergence: the QP solver gave up at instant ``k`` (``state``'s last entry), whose
+#: allocation is left to Python before the loop goes on from ``k``.
+QP_STOPPED = 5
 
 
 def log_columns(m: int) -> dict[str, slice]:
@@ -509,7 +518,7 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
                   T_in: np.ndarray, G: np.ndarray, alloc: np.ndarray, t_grid: np.ndarray,
                   eta_ref: np.ndarray, gains: np.ndarray, h: float, substeps: int,
                   epoch_starts: np.ndarray, plant: np.ndarray, Bm: np.ndarray,
-                  vp: np.ndarray, limits: np.ndarray, log: np.ndarray) -> int:
+                  vp: np.ndarray, limits: np.ndarray, log: np.ndarray, qp: np.ndarray) -> int:
     """Run the closed loop from control instant ``k0`` up to (not including) ``k1``.
 
     At each instant ``t_k`` row ``k`` of ``log`` already holds the state, the delivered
@@ -517,8 +526,9 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
     call first writes them for row ``k0`` from ``state``, with the held voltage taken as 0;
     ``k1 = k0`` then only does that). Then, for ``k0 <= k < k1``:
 
-    1. with ``FLAG_ALLOCATE_*`` the demand is allocated by
-       :func:`linear_allocation`; otherwise the thrust
+    1. with ``FLAG_ALLOCATE_CLIP``/``_SCALE`` the demand is allocated by
+       :func:`linear_allocation`, with ``FLAG_ALLOCATE_QP`` by
+       :func:`~auvctl.allocation.box_qp.qp_thrusts` and the voltage map; otherwise the thrust
        commands come from ``T_in`` (Python's allocator, one instant per call) and the
        voltages from ``V_in`` or, with ``FLAG_VOLTAGE_FROM_THRUST``, from the thrusts
        through ``alloc``'s voltage map;
@@ -557,12 +567,16 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
         Divergence guards: max speed [m/s], max rate [rad/s], max ``|pitch|`` [rad].
     log : (K + 1, columns) ndarray
         The log (:func:`log_columns`).
+    qp : (m + 4, m) ndarray
+        The QP of ``FLAG_ALLOCATE_QP`` (:func:`auvctl.allocation.box_qp.qp_data`; its working
+        set is updated), else ignored.
 
     Returns
     -------
     int
         ``0``, or ``DIVERGED_*`` when the state after interval ``k`` fails a guard; ``state``
-        then holds it, its last entry the time ``t_k+1``, and the loop stops.
+        then holds it, its last entry the time ``t_k+1``, and the loop stops; or
+        ``QP_STOPPED`` with ``k`` as that entry and row ``k`` not yet allocated.
     """
     m = Bm.shape[1]
     K = t_grid.shape[0] - 1
@@ -578,6 +592,7 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
     law = np.empty(LAW_OUTPUTS)
     scale = (flags & FLAG_ALLOCATE_SCALE) != 0
     compiled_alloc = (flags & (FLAG_ALLOCATE_CLIP | FLAG_ALLOCATE_SCALE)) != 0
+    qp_alloc = (flags & FLAG_ALLOCATE_QP) != 0
     paper = (flags & FLAG_PAPER_CONTROLLER) != 0
     if (flags & FLAG_START) != 0:
         for i in range(m):
@@ -595,6 +610,13 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
             for j in range(6):
                 tau[j] = log[k, c_tau + j]
             linear_allocation(tau, G, alloc, scale, T, V)
+        elif qp_alloc:
+            for j in range(6):
+                tau[j] = log[k, c_tau + j]
+            if qp_thrusts(tau, G, qp, alloc[A_LB], alloc[A_UB], T) == QP_FAILED:
+                state[12 + m + 1] = k
+                return QP_STOPPED
+            _voltages(T, alloc, V)
         else:
             for i in range(m):
                 V[i] = V_in[i]
@@ -642,11 +664,13 @@ def warm_up() -> None:
     state = np.zeros(12 + m + 2)
     t_grid = np.arange(K + 1) * 0.1
     zeros = np.zeros(m)
+    qp = np.zeros((m + 4, m))
+    qp[0, 0] = 1.0  # H = 1
     for flags in (FLAG_START | FLAG_PAPER_CONTROLLER | FLAG_ALLOCATE_CLIP,
-                  FLAG_PAPER_CONTROLLER):
+                  FLAG_PAPER_CONTROLLER | FLAG_ALLOCATE_QP):
         run_intervals(0, K + 1, flags, state, zeros, zeros, np.zeros((m, 6)), alloc, t_grid,
                       np.zeros((K + 1, 6)), np.ones(6), 0.1, 2, np.zeros(1), plant,
-                      np.ones((6, m)), vp, np.full(3, 10.0), log)
+                      np.ones((6, m)), vp, np.full(3, 10.0), log, qp)
     vehicle_rhs(np.zeros(12), np.zeros(6), vp, np.empty(12))
     paper_law(np.zeros(12), np.zeros(6), np.ones(6), np.empty(LAW_OUTPUTS))
     ones = np.ones(m)
