@@ -48,8 +48,13 @@ $(DEV): $(RUNTIME)
 	touch $(DEV)
 
 ## demo: the main job -- reproduce the paper and our comparisons as a report in out/report
+## (prints each study's time and the total, installation included: MAKE_START is read when
+## make starts, before the environment is built)
+MAKE_START := $(shell date +%s)
 demo: $(RUNTIME)
-	$(BIN)/auvctl report --out out/report --overwrite
+	@$(BIN)/auvctl report --out out/report --overwrite; status=$$?; \
+	echo "make demo: $$(( $$(date +%s) - $(MAKE_START) )) s in all, installation included"; \
+	exit $$status
 
 ## quick: the short version of the report in out/report-quick
 quick: $(RUNTIME)

@@ -296,6 +296,26 @@ def _breakable_headers(table_html: str) -> str:
                   lambda m: "<th>" + m.group(1).replace("_", "_<wbr>") + "</th>", table_html)
 
 
+#: How long each study takes, in seconds, as measured by ``auvctl report --quick
+#: --workers 1`` on 2 cores (2026-12-18, load average 4-14, so the absolute values are
+#: slow; the full report's order is about the same: allocation_methods, fault_map, linear
+#: and campaign are its longest). Only the order is used: :func:`longest_first`.
+STUDY_SECONDS: dict[str, float] = {
+    "fault_map": 205.0, "fault_tolerance": 135.0, "campaign": 70.0, "linear": 64.0,
+    "allocation_methods": 63.0, "detection": 62.0, "paper_cases": 54.0, "thruster": 24.0,
+    "allocation": 11.0, "case2_sweep": 11.0,
+}
+
+
+def longest_first(keys: list[str]) -> list[str]:
+    """The studies in the order to start them on parallel workers: the longest first
+    (:data:`STUDY_SECONDS`; a study without a recorded time first of all, as it may be
+    long), so that no long study starts last and leaves the other workers idle (the
+    longest-processing-time rule of list scheduling, Graham 1969)."""
+    longest = max(STUDY_SECONDS.values())
+    return sorted(keys, key=lambda k: -STUDY_SECONDS.get(k, 2.0 * longest))
+
+
 def _run_study(key: str, folder: Path, quick: bool,
                on_step: Callable[[str, str], None] | None
                ) -> tuple[StudyResult | None, str, str]:
@@ -316,7 +336,8 @@ def _run_study(key: str, folder: Path, quick: bool,
 def _run_parallel(keys: list[str], out: Path, quick: bool,
                   on_step: Callable[[str, str], None] | None, workers: int,
                   record: Callable[[str, StudyResult | None, str, str], None]) -> None:
-    """Run the studies over ``workers`` processes; their progress comes back by a queue."""
+    """Run the studies over ``workers`` processes, the longest first (:func:`longest_first`);
+    their progress comes back by a queue."""
     import multiprocessing
     import os
     import queue as queue_module
@@ -348,7 +369,7 @@ def _run_parallel(keys: list[str], out: Path, quick: bool,
         with ProcessPoolExecutor(max_workers=min(workers, len(keys)), mp_context=ctx,
                                  initializer=watch_parent, initargs=(os.getpid(),)) as pool:
             futures = {pool.submit(_run_study, key, out / key, quick, put): key
-                       for key in keys}
+                       for key in longest_first(keys)}
             pending = set(futures)
             while pending:
                 finished, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)

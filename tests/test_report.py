@@ -545,3 +545,16 @@ def test_log_axis_tick_labels_are_drawn_as_mathtext(tmp_path):
     plt.close(control)
     ours, plain = glyphs(tmp_path / "ours.svg"), glyphs(tmp_path / "plain.svg")
     assert ours < plain and len(plain - ours) >= 9, (sorted(ours), sorted(plain))
+
+
+def test_parallel_studies_start_longest_first():
+    from auvctl.report import STUDY_SECONDS, longest_first
+    from auvctl.studies import STUDIES
+
+    assert set(STUDY_SECONDS) == set(STUDIES)  # every study has a recorded time
+    order = longest_first(list(STUDIES))
+    assert sorted(order) == sorted(STUDIES)
+    times = [STUDY_SECONDS[k] for k in order]
+    assert times == sorted(times, reverse=True)
+    # A study without a record may be long: it starts first.
+    assert longest_first(["thruster", "new_study", "fault_map"])[0] == "new_study"

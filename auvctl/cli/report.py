@@ -51,15 +51,36 @@ def study_key(name: str) -> str:
     return name.replace("-", "_")
 
 
-class _Lines:
+class _Timed:
+    """Each study's wall time, from its start (``step(key, "started")``) to its end
+    (``done(key)``), as the report sees them."""
+
+    def __init__(self) -> None:
+        self.started: dict[str, float] = {}
+        self.seconds: dict[str, float] = {}
+
+    def mark(self, key: str, message: str | None) -> None:
+        now = time.perf_counter()
+        if message == "started":
+            self.started[key] = now
+        elif message is None and key in self.started:
+            self.seconds[key] = now - self.started[key]
+
+    def summary(self, keys: list[str]) -> str:
+        """``"thruster 12 s, linear 40 s, ..."`` in report order (studies that ran)."""
+        return ", ".join(f"{study_name(k)} {self.seconds[k]:.0f} s" for k in keys
+                         if k in self.seconds)
+
+
+class _Lines(_Timed):
     """Progress as plain lines (for a log file): each study's start and end, and its inner
     progress at most every :data:`LINE_INTERVAL_S` seconds."""
 
     def __init__(self, keys: list[str], stream: TextIO) -> None:
+        super().__init__()
         self.keys = keys
         self.stream = stream
         self.t0 = time.perf_counter()
-        self.started: dict[str, float] = {}
         self.last: dict[str, float] = {}
 
     def _line(self, key: str, text: str) -> None:
@@ -71,31 +92,35 @@ class _Lines:
         self.last[key] = now
 
     def step(self, key: str, message: str) -> None:
+        self.mark(key, message)
         if message == "started":
-            self.started[key] = time.perf_counter()
             self._line(key, "started")
         elif time.perf_counter() - self.last.get(key, 0.0) >= LINE_INTERVAL_S:
             self._line(key, message)
 
     def done(self, key: str) -> None:
+        self.mark(key, None)
         self._line(key, "done")
 
     def close(self) -> None:
         pass
 
 
-class _Bar:
+class _Bar(_Timed):
     """Progress as a bar over the studies, its label the running study and its message."""
 
     def __init__(self, keys: list[str], stream: TextIO) -> None:
         from tqdm import tqdm
 
+        super().__init__()
         self.bar = tqdm(total=len(keys), desc="report", unit="study", file=stream)
 
     def step(self, key: str, message: str) -> None:
+        self.mark(key, message)
         self.bar.set_postfix_str(f"{study_name(key)}: {message}", refresh=True)
 
     def done(self, key: str) -> None:
+        self.mark(key, None)
         self.bar.set_postfix_str(f"{study_name(key)} done", refresh=False)
         self.bar.update(1)
 
@@ -130,6 +155,8 @@ def run(args: argparse.Namespace) -> int:
     if outcome.replaced:
         print(f"wrote {outcome.index} ({len(outcome.results)} studies, "
               f"{outcome.wall_time_s:.0f} s)")
+        if shown.seconds:
+            print(f"study times: {shown.summary(keys)}")
     else:
         print(f"every study failed; kept the previous report in {out} as it was")
     if outcome.failures:
