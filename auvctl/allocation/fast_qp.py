@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..exceptions import InputError
 from ..health import ThrusterHealth
 from ..params import Vehicle
-from .box_qp import qp_data
+from .box_qp import QP_FAILED, qp_data, qp_thrusts_batch
 from .problem import AllocationProblem
 from .qp import DEFAULT_EPSILON, QPBase, QPFormulation
 from .setup import AllocationSetup
@@ -197,6 +197,26 @@ class FastQPAllocator(QPBase):
             s.data["daqp"] = model
         s.data["G"] = np.ascontiguousarray(q.G)
         s.data["S"] = q.S
+
+    def _solve_batch(self, taus: NDArray[np.float64], s: AllocationSetup
+                     ) -> tuple[NDArray[np.float64], list[str | None], list[str], list[str]]:
+        """Every demand in one compiled call (:func:`auvctl.allocation.box_qp.qp_thrusts_batch`,
+        each warm started from the one before); a demand the compiled solver gives up on,
+        and every demand when DAQP's settings were changed, goes to DAQP (:meth:`_solve`)."""
+        form = self.qp_form(s.health)
+        if form is None:
+            return super()._solve_batch(taus, s)
+        G, qp = form
+        N = len(taus)
+        thrust = np.empty((N, self.m))
+        codes = np.empty(N, dtype=np.int64)
+        qp_thrusts_batch(np.ascontiguousarray(taus, dtype=float), G, qp, s.lb, s.ub, thrust,
+                         codes)
+        statuses: list[str | None] = [None] * N
+        messages, solver = [""] * N, ["optimal (compiled active set)"] * N
+        for k in np.flatnonzero(codes == QP_FAILED):
+            thrust[k], statuses[k], messages[k], solver[k] = self._solve(taus[k], s)
+        return thrust, statuses, messages, solver
 
     def _solve(self, tau: NDArray[np.float64], s: AllocationSetup
                ) -> tuple[NDArray[np.float64], str | None, str, str]:

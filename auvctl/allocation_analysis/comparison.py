@@ -258,16 +258,15 @@ def compare_allocators(
     out_T, out_r, out_s, out_us = {}, {}, {}, {}
     for alloc in allocators:
         alloc.setup(health)  # prepare outside the timed loop, as a control loop would
-        results = []
+        # One batch call per method (Allocator.allocate_batch: the demands in order, as
+        # many allocate calls would take them; the compiled fast-qp solves them in one
+        # call to compiled code), timed as a whole.
         t0 = time.perf_counter()
-        for tau in taus:
-            results.append(alloc.allocate(tau, health))
+        batch = alloc.allocate_batch(taus, health)
         us = (time.perf_counter() - t0) / max(len(taus), 1) * 1e6
-        T = np.array([r.thrust for r in results])
-        res = np.array([r.residual for r in results])
-        ach = np.array([r.tau_achieved for r in results])
-        status = np.array([r.status for r in results])
-        sat = np.array([r.saturated.any() for r in results])
+        T, res, ach = batch.thrust, batch.residual, batch.tau_achieved
+        status = np.asarray(batch.status)
+        sat = batch.saturated.any(axis=1)
         # Direction error in DOF-scaled space, for the reachable part of each demand.
         d_scaled = taus / dof_scale
         a_scaled = ach / dof_scale
@@ -281,9 +280,8 @@ def compare_allocators(
                   float(np.mean(sat)), int(np.sum(status == "fallback"))]
         if vehicle is not None:
             p = vehicle.thruster_params
-            volt = np.array([r.voltage for r in results])
-            e = np.where(results[0].setup.working, results[0].setup.health.effectiveness,
-                         1.0)
+            volt = batch.voltage
+            e = np.where(batch.setup.working, batch.setup.health.effectiveness, 1.0)
             power = np.sum(electrical_power(thrust_to_speed(T / e, p), volt, p), axis=1)
             f_res = np.linalg.norm(res[:, :3], axis=1)
             m_res = np.linalg.norm(res[:, 3:], axis=1)
