@@ -16,14 +16,24 @@ Measured:
   process wall time and peak memory (sum over the process tree, sampled every 0.1 s);
 - ``auvctl report --quick`` and the full report of ``make demo`` (``--report``,
   ``--report-full``): wall time and peak memory;
-- allocation per call (pinv, fast QP, cvxpy QP) on demands inside the thrust bounds.
+- allocation per call (pinv, fast QP, cvxpy QP) on demands inside the thrust bounds;
+- every built-in scenario at its own 10 Hz, best of ``--repeat`` in-process runs, and
+  whether its allocation ran inside the compiled loop (``solve_time`` all NaN);
+- with ``--pvs DIR`` (a copy of Fossen's PythonVehicleSimulator, its ``src`` folder), its
+  ``remus100`` depth-heading autopilot at 50 Hz for its default 10,000 steps (200 s), best
+  of ``--repeat``, measured in the same run, beside Case 2 at 50 Hz as steps per second
+  (its cost per step grows with the run, as it logs with ``np.vstack``: the comparison is
+  at its own default length).
+
+Every measurement records the load average when it started (``uptime``'s 1-minute value):
+the machine is shared, and a number taken at load 8 on 2 cores is not one taken idle.
 
 Results are printed and written to ``docs/benchmarks/speed.json`` and ``speed.rst``.
 
 Usage::
 
     .venv/bin/python analysis/bench_speed.py [--baseline DIR] [--repeat 3] [--campaign]
-        [--report] [--report-full] [--no-write]
+        [--report] [--report-full] [--pvs DIR] [--no-write]
 """
 
 from __future__ import annotations
@@ -67,6 +77,39 @@ def _t(scen, alloc):
     return time.perf_counter() - t0, time.process_time() - c0
 """
 
+SCENARIOS = r"""
+import json, time
+import numpy as np
+from auvctl.scenario import load_scenario
+rows = []
+for name in ("paper-case1", "paper-case2", "paper-case2-ftc", "bluerov2-mission"):
+    scen = load_scenario(name)
+    alloc = scen.make_allocator()
+    r = scen.run(allocator=alloc)  # warm-up
+    times = []
+    for _ in range(REPEAT):
+        t0 = time.perf_counter()
+        scen.run(allocator=alloc)
+        times.append(time.perf_counter() - t0)
+    rows.append({"scenario": name, "allocator": scen.allocator,
+                 "control_rate_hz": scen.options.control_rate, "wall_time_s": min(times),
+                 "compiled_allocation": bool(np.isnan(r.solve_time).all())})
+print(json.dumps(rows))
+"""
+
+PVS = r"""
+import json, time
+from python_vehicle_simulator.vehicles import remus100
+from python_vehicle_simulator.lib import simulate
+best = []
+for _ in range(REPEAT):
+    v = remus100("depthHeadingAutopilot", 30, 50, 1525, 0.5, 170)
+    t0 = time.perf_counter()
+    simulate(10000, 0.02, v)
+    best.append(time.perf_counter() - t0)
+print(json.dumps({"steps": 10000, "sample_time_s": 0.02, "wall_time_s": min(best)}))
+"""
+
 ALLOCATION = r"""
 import json, time
 import numpy as np
@@ -87,16 +130,36 @@ print(json.dumps(out))
 """
 
 
+#: Where the measured processes keep their bytecode when the environment asks Python not
+#: to write any (``PYTHONDONTWRITEBYTECODE``): an install made by pip has its ``.pyc``
+#: files, and without them every import compiles its module again (about 1.5 s more for a
+#: fresh ``auvctl simulate``), which is not what a user's process pays.
+PYCACHE = Path(tempfile.gettempdir()) / "auvctl-bench-pycache"
+
+
 def _env(tree: Path, **extra: str) -> dict[str, str]:
     env = dict(os.environ, PYTHONPATH=str(tree), MPLBACKEND="Agg")
+    if env.pop("PYTHONDONTWRITEBYTECODE", ""):
+        env["PYTHONPYCACHEPREFIX"] = str(PYCACHE)
     env.update(extra)
     return env
 
 
+def _load() -> float:
+    """The 1-minute load average now."""
+    return round(os.getloadavg()[0], 1)
+
+
 def _python(tree: Path, code: str, **extra: str) -> object:
+    load = _load()
     out = subprocess.run([sys.executable, "-c", code], env=_env(tree, **extra), check=True,
                          capture_output=True, text=True, cwd=tempfile.gettempdir())
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    answer = json.loads(out.stdout.strip().splitlines()[-1])
+    rows = answer if isinstance(answer, list) else [answer]
+    for row in rows:
+        if isinstance(row, dict) and "wall_time_s" in row:
+            row.setdefault("load_average", load)
+    return answer
 
 
 def _tree_rss(pid: int) -> int:
@@ -126,6 +189,7 @@ def _process(tree: Path, argv: list[str], **extra: str) -> dict[str, float]:
     """Run the CLI with ``argv`` in ``tree``: wall time, CPU time and peak tree RSS."""
     code = "import sys; from auvctl.cli import main; sys.argv = ['auvctl'] + sys.argv[1:]; " \
            "sys.exit(main())"
+    load = _load()
     t0 = time.perf_counter()
     r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     err = tempfile.TemporaryFile()  # a file, not a pipe: a long report cannot block on it
@@ -143,7 +207,8 @@ def _process(tree: Path, argv: list[str], **extra: str) -> dict[str, float]:
     err.close()
     # CPU time of the process and the descendants it waited for (not forkserver workers).
     cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
-    return {"wall_time_s": wall, "cpu_time_s": cpu, "peak_rss_MB": peak / 2**20}
+    return {"wall_time_s": wall, "cpu_time_s": cpu, "peak_rss_MB": peak / 2**20,
+            "load_average": load}
 
 
 def measure(tree: Path, args: argparse.Namespace, baseline: bool = False) -> dict[str, object]:
@@ -156,6 +221,17 @@ def measure(tree: Path, args: argparse.Namespace, baseline: bool = False) -> dic
         print(f"  Case 2, {r['allocator']:11s} {r['control_rate_hz']:2d} Hz: "
               f"{r['wall_time_s']:.3f} s wall, {r.get('cpu_time_s', float('nan')):.3f} s CPU",
               flush=True)
+    if not baseline or args.scenarios_baseline:
+        rec["scenarios"] = _python(tree, SCENARIOS.replace("REPEAT", str(args.repeat)))
+        for r in rec["scenarios"]:
+            print(f"  {r['scenario']:17s} ({r['allocator']}, {r['control_rate_hz']:g} Hz): "
+                  f"{r['wall_time_s']:.3f} s, compiled allocation "
+                  f"{r['compiled_allocation']}", flush=True)
+    if args.pvs is not None and not baseline:
+        rec["pvs_remus100"] = _python(args.pvs.resolve(),
+                                      PVS.replace("REPEAT", str(args.repeat)))
+        print(f"  PVS remus100, 10000 steps at 50 Hz: "
+              f"{rec['pvs_remus100']['wall_time_s']:.2f} s", flush=True)
     rec["allocation_per_call_s"] = _python(tree, ALLOCATION)
     print("  allocation per call: " + ", ".join(
         f"{k} {1e6 * v:.1f} us" for k, v in rec["allocation_per_call_s"].items()), flush=True)
@@ -203,6 +279,7 @@ def _rst(record: dict) -> list[str]:
              f"{record['machine']['load_average']})",
              "   :header-rows: 1", "", "   * - measurement"]
     lines += [f"     - {n}" for n in names]
+    lines_extra: list[str] = []
 
     def row(label: str, values: list[str]) -> None:
         lines.append(f"   * - {label}")
@@ -215,6 +292,41 @@ def _rst(record: dict) -> list[str]:
     for i, r in enumerate(trees[0]["case2"]):
         row(f"Case 2, ``{r['allocator']}``, {r['control_rate_hz']} Hz, wall (CPU) [s]",
             [cell(t["case2"][i], 3) for t in trees])
+    def ratio(t: dict, a: str, b: str, rate: int) -> str:
+        rows = {r["allocator"]: r for r in t["case2"] if r["control_rate_hz"] == rate}
+        if a in rows and b in rows:
+            return f"{rows[a]['wall_time_s'] / rows[b]['wall_time_s']:.2f}"
+        return "not run"
+
+    row("Case 2, ``fast-qp`` / ``pinv`` wall time, 10 Hz [-]",
+        [ratio(t, "fast-qp", "pinv", 10) for t in trees])
+    row("Case 2, ``fast-qp`` / ``pinv`` wall time, 50 Hz [-]",
+        [ratio(t, "fast-qp", "pinv", 50) for t in trees])
+    names = [r["scenario"] for r in next((t["scenarios"] for t in trees if "scenarios" in t),
+                                         [])]
+    for i, name in enumerate(names):
+        def scen(t: dict, i: int = i) -> str:
+            if "scenarios" not in t:
+                return "not run"
+            r = t["scenarios"][i]
+            where = "compiled" if r["compiled_allocation"] else "Python"
+            return f"{r['wall_time_s']:.3f} ({where} allocation; load {r['load_average']:g})"
+        row(f"scenario ``{name}``, 10 Hz, best of 3, wall [s]", [scen(t) for t in trees])
+    for t in trees:
+        if "pvs_remus100" in t:
+            pvs = t["pvs_remus100"]
+            ours = {(r["allocator"], r["control_rate_hz"]): r for r in t["case2"]}
+            mine = ours.get(("pinv", 50))
+            if mine is not None:
+                steps_ours = 500.0 * 50 / mine["wall_time_s"]
+                steps_pvs = pvs["steps"] / pvs["wall_time_s"]
+                lines_extra.append(
+                    f"Fossen's PythonVehicleSimulator ``remus100`` (depth-heading autopilot, "
+                    f"50 Hz, its default {pvs['steps']} steps) took {pvs['wall_time_s']:.2f} s "
+                    f"(best of 3, load {pvs['load_average']:g}): {steps_pvs:.0f} steps/s; "
+                    f"Case 2 with ``pinv`` at 50 Hz in the same run: {steps_ours:.0f} "
+                    f"steps/s, {steps_ours / steps_pvs:.0f} times as many (column "
+                    f"\"{t['label']}\").")
     for k in trees[0]["allocation_per_call_s"]:
         row(f"allocation per call, ``{k}`` [us]",
             [f"{1e6 * t['allocation_per_call_s'][k]:.1f}" for t in trees])
@@ -233,6 +345,21 @@ def _rst(record: dict) -> list[str]:
                                       else "not run" for t in trees])
             row(f"{text}, peak memory [MB]", [f"{t[key]['peak_rss_MB']:.0f}" if key in t
                                               else "not run" for t in trees])
+    loads = []
+    for t in trees:
+        found = [r["load_average"] for key in ("case2", "scenarios") for r in t.get(key, [])
+                 if "load_average" in r]
+        found += [t[k]["load_average"] for k in ("campaign", "report_quick", "report_full")
+                  if k in t and "load_average" in t[k]]
+        found += [r["load_average"] for r in t.get("cli_simulate", {}).values()
+                  if "load_average" in r]
+        if found:
+            loads.append(f"column \"{t['label']}\": {min(found):g} to {max(found):g}")
+    if loads:
+        lines += ["", "1-minute load average when each measurement started (2 cores "
+                  "shared with other jobs): " + "; ".join(loads) + "."]
+    if lines_extra:
+        lines += [""] + lines_extra
     earlier = [t for t in trees if "measured" in t]  # records given by --baseline-record
     for t in earlier:
         lines += ["", f"The column \"{t['label']} ({t['commit']})\" was measured earlier, "
@@ -252,6 +379,10 @@ def main() -> None:
     ap.add_argument("--report-full-baseline", action="store_true",
                     help="the full report of the baseline too (it took about 7 minutes)")
     ap.add_argument("--no-write", action="store_true", help="print only")
+    ap.add_argument("--pvs", type=Path, metavar="DIR",
+                    help="the src folder of a PythonVehicleSimulator copy, timed beside")
+    ap.add_argument("--scenarios-baseline", action="store_true",
+                    help="time the built-in scenarios in the baseline checkout too")
     ap.add_argument("--baseline-record", type=Path, action="append", default=[],
                     help="a record measured earlier (one 'trees' entry of a speed.json), "
                          "shown beside; repeatable, instead of --baseline")
