@@ -61,6 +61,7 @@ __all__ = [
     "control_law",
     "control_law_detailed",
     "paper_law",
+    "state_feedback_law",
     "LAW_OUTPUTS",
     "KINEMATICS_SHA256",
     "linear_gains",
@@ -259,6 +260,50 @@ def paper_law(x: np.ndarray, eta_ref: np.ndarray, gains: np.ndarray, out: np.nda
     out[14] = 1.0 if limited else 0.0
     out[15] = 1.0 if q_limited else 0.0
     out[16] = 1.0 if r_limited else 0.0
+
+
+@jit
+def state_feedback_law(x: np.ndarray, eta_ref: np.ndarray, K: np.ndarray,
+                       out: np.ndarray) -> None:
+    """A static state feedback on the tracking error, ``tau = -K s``, into ``out[:6]``.
+
+    ``s = [J1^T (p - p_ref), phi, wrap(theta - theta_r), wrap(psi - psi_r), nu]``: the
+    position error in body axes (``J1``: Fossen 2021 Eq. 2.18), roll itself, the pitch and
+    yaw errors wrapped to ``(-pi, pi]`` and the body velocity -- the state of the
+    reconfigurable LQR (:class:`auvctl.reconfigurable_lqr.ReconfigurableLQR`, whose
+    ``force`` calls this function and whose gains ``K`` change at declared health changes).
+
+    Parameters
+    ----------
+    x : (12,) ndarray
+        Pose [m, rad] and body velocity [m/s, rad/s].
+    eta_ref : (6,) ndarray
+        Pose reference [m, rad]; roll is not used.
+    K : (6, 12) ndarray
+        Gain [N/m, N m/rad, N s/m, N m s/rad].
+    out : (>= 6,) ndarray
+        ``tau`` [N, N m] into its first six entries.
+    """
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = j1_entries(
+        math.cos(x[3]), math.sin(x[3]), math.cos(x[4]), math.sin(x[4]), math.cos(x[5]),
+        math.sin(x[5]))
+    d0 = x[0] - eta_ref[0]
+    d1 = x[1] - eta_ref[1]
+    d2 = x[2] - eta_ref[2]
+    s = np.empty(12)
+    s[0] = R00 * d0 + R10 * d1 + R20 * d2
+    s[1] = R01 * d0 + R11 * d1 + R21 * d2
+    s[2] = R02 * d0 + R12 * d1 + R22 * d2
+    s[3] = x[3]
+    s[4] = wrap(x[4] - eta_ref[4])
+    s[5] = wrap(x[5] - eta_ref[5])
+    for j in range(6, 12):
+        s[j] = x[j]
+    for i in range(6):
+        acc = 0.0
+        for j in range(12):
+            acc += K[i, j] * s[j]
+        out[i] = -acc
 
 
 def control_law_detailed(

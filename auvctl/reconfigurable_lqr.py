@@ -65,9 +65,9 @@ import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .controller import state_feedback_law
 from .exceptions import InputError, ParameterError
 from .health import ThrusterHealth
-from .kinematics import rotation_matrix, wrap_angle
 from .thruster import thrust_bounds
 from .vehicle import VehicleModel
 
@@ -466,14 +466,21 @@ class ReconfigurableLQR:
 
     def force(self, t: float, eta: NDArray[np.float64], nu: NDArray[np.float64],
               eta_ref: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``tau_d = -K [J1^T (p - p_ref), phi, theta - theta_r, psi - psi_r, nu]``."""
-        eta = np.asarray(eta, dtype=float)
+        """``tau_d = -K [J1^T (p - p_ref), phi, theta - theta_r, psi - psi_r, nu]``
+        (:func:`auvctl.controller.state_feedback_law`, which the compiled closed loop runs
+        too)."""
         x = np.empty(12)
-        x[:3] = rotation_matrix(*eta[3:]).T @ (eta[:3] - np.asarray(eta_ref[:3], dtype=float))
-        x[3] = eta[3]
-        x[4:6] = wrap_angle(eta[4:6] - np.asarray(eta_ref[4:6], dtype=float))
-        x[6:] = nu
-        return -(self.active.K @ x)
+        x[:6] = np.asarray(eta, dtype=float)
+        x[6:] = np.asarray(nu, dtype=float)
+        out = np.empty(6)
+        state_feedback_law(x, np.ascontiguousarray(eta_ref, dtype=float),
+                           np.ascontiguousarray(self.active.K, dtype=float), out)
+        return out
+
+    def feedback_gain(self) -> NDArray[np.float64]:
+        """The active design's ``K`` (6, 12): the compiled closed loop runs
+        :func:`~auvctl.controller.state_feedback_law` with it between health changes."""
+        return np.ascontiguousarray(self.active.K, dtype=float)
 
     def describe(self) -> dict[str, Any]:
         """The designs used in the last run: time, health, dropped states, ``max |z|``."""

@@ -222,3 +222,24 @@ def test_t4_only_keeps_every_pose_regulated(case2):
     # Measured 0.0015 rad of heading and 0.035 m cross-track.
     assert m["max_abs_heading_error_rad"] < 0.01
     assert m["max_cross_track_m"] < 0.05
+
+
+def test_the_compiled_loop_runs_it_with_the_answers_of_the_python_loop(case2):
+    # The compiled loop runs the LQR's law (controller.state_feedback_law) with the gain of
+    # each declared health state; the Python loop asks force() at every instant, which calls
+    # the same function. Same arithmetic in the same order: equal to the last bit (1e-9 m is
+    # the stated bound).
+    lqr_sc = dataclasses.replace(case2, controller="reconfigurable-lqr")
+    alloc = lqr_sc.make_allocator()
+    compiled = lqr_sc.make_controller(alloc)
+    r1 = lqr_sc.run(allocator=alloc, controller=compiled)
+    alloc2 = lqr_sc.make_allocator()
+    python = lqr_sc.make_controller(alloc2)
+    python.feedback_gain = None  # no compiled form: force() from Python at each instant
+    r2 = lqr_sc.run(allocator=alloc2, controller=python)
+    assert np.isnan(r1.solve_time).all() and np.isfinite(r2.solve_time).all()
+    assert np.max(np.abs(r1.eta - r2.eta)) <= 1e-9
+    assert np.max(np.abs(r1.tau_demand - r2.tau_demand)) <= 1e-9
+    assert ([(round(t, 6), d.dropped) for t, d in compiled.history]
+            == [(round(t, 6), d.dropped) for t, d in python.history]
+            == [(0.0, ()), (100.0, ()), (200.0, ("psi",))])

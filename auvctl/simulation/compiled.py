@@ -37,15 +37,20 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
                   ) -> tuple[dict, NDArray, tuple[int, str] | None]:
     """The closed loop in compiled code (:mod:`auvctl.simulation.kernel`).
 
-    The plant and the log always run compiled; so does the paper's controller
-    (:class:`~auvctl.controller.PaperController`) on a precomputed
-    :class:`~auvctl.guidance.WaypointPath` reference. With both, a linear allocator
-    (:meth:`~auvctl.allocation.Allocator.linear_form`) and the oracle's health estimate,
-    the allocation runs compiled too, one call per stretch of constant estimate (cut about
-    200 times for the progress report). Otherwise the estimator, guidance, controller and
-    allocator that are Python objects are called from Python once per control instant,
-    between compiled control intervals. Only the thrusts and voltages are
-    taken from the allocation in the loop; the achieved force, residual, saturation flags
+    The plant and the log always run compiled. On a precomputed
+    :class:`~auvctl.guidance.WaypointPath` reference with the oracle's health estimate,
+    the paper's controller (:class:`~auvctl.controller.PaperController`) or a static state
+    feedback (``feedback_gain()``: the reconfigurable LQR, its gain taken anew at each
+    declared health change) and a linear allocator
+    (:meth:`~auvctl.allocation.Allocator.linear_form`) or the bounded least-squares QP
+    (``qp_form()``: ``fast-qp``, solved by :mod:`auvctl.allocation.box_qp`) run compiled,
+    one call per stretch of constant estimate (cut about 200 times for the progress
+    report); an instant the QP solver gives up on is allocated from Python. Otherwise the
+    estimator, guidance, controller and allocator that are Python objects are called from
+    Python once per control instant, between compiled control intervals (the prioritised
+    QP and every guidance but the precomputed path, e.g. ``paper-case2-ftc``'s fault-aware
+    guidance, run so). Only the thrusts and voltages are taken from the allocation in the
+    loop; the achieved force, residual, saturation flags
     and status are computed afterwards, per health state, for the whole run at once.
 
     Parameters
@@ -79,6 +84,10 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
     # The paper's controller on the precomputed reference runs compiled; any other controller
     # or guidance is asked from Python at each instant (then so is the allocator).
     paper = run.time_only and type(run.controller) is PaperController
+    # A static state feedback (the reconfigurable LQR) runs compiled too, with its gain of
+    # each declared health state (auvctl.controller.state_feedback_law).
+    feedback_gain = None if paper or not run.time_only else getattr(
+        run.controller, "feedback_gain", None)
     g = run.controller.gains if paper else ControllerGains()
     gains = g.vector()
     limits = np.array([options.max_speed, options.max_rate, options.max_pitch])
@@ -93,6 +102,7 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
     flags = kernel.FLAG_PAPER_CONTROLLER if paper else 0
 
     no_qp = np.zeros((m + 4, m))
+    K_fb = np.zeros((6, 12))
 
     def advance(k0: int, k1: int, fl: int, V: NDArray, T: NDArray, G: NDArray,
                 data: NDArray, qp: NDArray = no_qp) -> int:
@@ -100,7 +110,7 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
         up (left for Python to allocate)."""
         code = kernel.run_intervals(k0, k1, fl, state, V, T, G, data, t_grid, eta_ref, gains,
                                     run.h, options.substeps, starts, plant, Bm, vp, limits,
-                                    log, qp)
+                                    log, qp, K_fb)
         if code == kernel.QP_STOPPED:
             return int(state[-1])
         if code:
@@ -126,7 +136,8 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
     spans: list[tuple[int, int, AllocationSetup]] = []  # rows [a, b) allocated with a setup
     linear_form = getattr(run.allocator, "linear_form", None)  # duck-typed allocators lack it
     qp_form = getattr(run.allocator, "qp_form", None)
-    compiled = paper and isinstance(run.estimator, OracleHealthEstimator)
+    compiled = ((paper or feedback_gain is not None)
+                and isinstance(run.estimator, OracleHealthEstimator))
     form = linear_form() if linear_form is not None and compiled else None
     use_qp = (form is None and compiled and qp_form is not None
               and qp_form() is not None)
@@ -134,6 +145,9 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
     if form is not None or use_qp:
         fl = flags | (kernel.FLAG_ALLOCATE_QP if use_qp else kernel.FLAG_ALLOCATE_SCALE
                       if form[1] else kernel.FLAG_ALLOCATE_CLIP)
+        if feedback_gain is not None:
+            fl |= kernel.FLAG_STATE_FEEDBACK
+        told = None  # the health the state feedback was last redesigned for
         cuts = {0, K + 1} | set(range(report_every, K + 1, report_every))
         cuts |= {int(np.searchsorted(t_grid, tc, side="left"))
                  for tc in run.estimator.change_times() if t_grid[0] < tc <= t_grid[-1]}
@@ -147,6 +161,11 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
                     raise
                 stopped = (k0, stop_reason(float(t_grid[k0]), exc))
                 break
+            if feedback_gain is not None:  # redesigned at each declared health change
+                if told is None or health != told:
+                    run.controller.reconfigure(float(t_grid[k0]), health)
+                    told = health
+                K_fb[:] = feedback_gain()
             data = _allocation_data(setup)
             if use_qp:
                 G, qp = qp_form(health)

@@ -49,7 +49,7 @@ import numpy as np
 
 from .._jit import jit, jit_inline
 from ..allocation.box_qp import QP_FAILED, qp_thrusts
-from ..controller import LAW_OUTPUTS, paper_law
+from ..controller import LAW_OUTPUTS, paper_law, state_feedback_law
 from ..rotor import (
     armature_current_coef,
     driver_voltage_coef,
@@ -70,7 +70,7 @@ MODEL_SOURCES = ("kinematics.py", "rotor.py", "vehicle.py", "controller.py",
 #: SHA-256 of the sources of :data:`MODEL_SOURCES` (:func:`auvctl._jit.source_digest`),
 #: which the loop below compiles in (see the module docstring);
 #: ``tests/test_simulation_kernel.py`` says when it no longer matches.
-PRIMITIVES_SHA256 = "d2ae9554359ae9b61e687acf50b344d0782b4e46785ecaa4671caa262ab2572d"
+PRIMITIVES_SHA256 = "f989a0ba490ce4076d301dfaf9ca58c1a6af2abb07a07739101b1de036da6ae5"
 
 __all__ = [
     "PRIMITIVES_SHA256",
@@ -123,6 +123,10 @@ FLAG_VOLTAGE_FROM_THRUST = 16
 #: The allocator is the bounded least-squares QP, solved by
 #: :func:`auvctl.allocation.box_qp.qp_thrusts` on ``qp`` with the gain ``G``.
 FLAG_ALLOCATE_QP = 32
+#: The controller is the state feedback ``tau = -K s`` of
+#: :func:`auvctl.controller.state_feedback_law` with the gain ``K_fb`` (the demand of row
+#: ``k0`` is computed again at the start of the call, with this call's gain).
+FLAG_STATE_FEEDBACK = 64
 
 # -- divergence codes returned by :func:`run_intervals` (0: none) ---------------------------
 DIVERGED_NONFINITE = 1
@@ -518,7 +522,8 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
                   T_in: np.ndarray, G: np.ndarray, alloc: np.ndarray, t_grid: np.ndarray,
                   eta_ref: np.ndarray, gains: np.ndarray, h: float, substeps: int,
                   epoch_starts: np.ndarray, plant: np.ndarray, Bm: np.ndarray,
-                  vp: np.ndarray, limits: np.ndarray, log: np.ndarray, qp: np.ndarray) -> int:
+                  vp: np.ndarray, limits: np.ndarray, log: np.ndarray, qp: np.ndarray,
+                  K_fb: np.ndarray) -> int:
     """Run the closed loop from control instant ``k0`` up to (not including) ``k1``.
 
     At each instant ``t_k`` row ``k`` of ``log`` already holds the state, the delivered
@@ -570,6 +575,8 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
     qp : (m + 4, m) ndarray
         The QP of ``FLAG_ALLOCATE_QP`` (:func:`auvctl.allocation.box_qp.qp_data`; its working
         set is updated), else ignored.
+    K_fb : (6, 12) ndarray
+        The gain of ``FLAG_STATE_FEEDBACK``, else ignored.
 
     Returns
     -------
@@ -594,15 +601,20 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
     compiled_alloc = (flags & (FLAG_ALLOCATE_CLIP | FLAG_ALLOCATE_SCALE)) != 0
     qp_alloc = (flags & FLAG_ALLOCATE_QP) != 0
     paper = (flags & FLAG_PAPER_CONTROLLER) != 0
-    if (flags & FLAG_START) != 0:
+    feedback = (flags & FLAG_STATE_FEEDBACK) != 0
+    start = (flags & FLAG_START) != 0
+    if start:
         for i in range(m):
             V[i] = 0.0
         _log_state(log, k0, y, n, V, state[12 + m], plant, _epoch(t_grid[k0], epoch_starts),
                    Bm, m)
+    if (paper and start) or feedback:
         if paper:
             paper_law(y, eta_ref[k0], gains, law)
-            for j in range(6):
-                log[k0, c_tau + j] = law[j]
+        else:
+            state_feedback_law(y, eta_ref[k0], K_fb, law)
+        for j in range(6):
+            log[k0, c_tau + j] = law[j]
     for k in range(k0, k1):
         t = t_grid[k]
         e = _epoch(t, epoch_starts)
@@ -638,8 +650,11 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
             return code
         e = _epoch(t_next, epoch_starts)
         _log_state(log, k + 1, y, n, V, state[12 + m], plant, e, Bm, m)
-        if paper:
-            paper_law(y, eta_ref[k + 1], gains, law)
+        if paper or feedback:
+            if paper:
+                paper_law(y, eta_ref[k + 1], gains, law)
+            else:
+                state_feedback_law(y, eta_ref[k + 1], K_fb, law)
             for j in range(6):
                 log[k + 1, c_tau + j] = law[j]
     return 0
@@ -670,7 +685,7 @@ def warm_up() -> None:
                   FLAG_PAPER_CONTROLLER | FLAG_ALLOCATE_QP):
         run_intervals(0, K + 1, flags, state, zeros, zeros, np.zeros((m, 6)), alloc, t_grid,
                       np.zeros((K + 1, 6)), np.ones(6), 0.1, 2, np.zeros(1), plant,
-                      np.ones((6, m)), vp, np.full(3, 10.0), log, qp)
+                      np.ones((6, m)), vp, np.full(3, 10.0), log, qp, np.zeros((6, 12)))
     vehicle_rhs(np.zeros(12), np.zeros(6), vp, np.empty(12))
     paper_law(np.zeros(12), np.zeros(6), np.ones(6), np.empty(LAW_OUTPUTS))
     ones = np.ones(m)
