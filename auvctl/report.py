@@ -44,7 +44,7 @@ from ._files import (
     write_text,
 )
 from ._version import __version__
-from .studies import STUDIES, Finding, StudyResult, TableOut, load_study
+from .studies import STUDIES, Finding, Outcome, StudyResult, TableOut, Tally, load_study
 
 __all__ = ["ReportOutcome", "build_report", "write_index", "column_label"]
 
@@ -77,9 +77,11 @@ nav.top a.here { font-weight: 700; color: #222; text-decoration: none; }
 table.summary { width: 100%; font-size: 0.92rem; }
 table.summary td, table.summary th { text-align: left; }
 table.summary td.num { text-align: right; white-space: nowrap; }
-.verdict { font-weight: 700; white-space: nowrap; padding: 0 0.3rem; border-radius: 3px; }
+.verdict { font-weight: 700; padding: 0 0.3rem; border-radius: 3px; }
 .verdict.yes { color: #fff; background: #0072B2; }
 .verdict.no { color: #fff; background: #D55E00; }
+.verdict.part { color: #222; background: #F0E442; }
+h3 { font-size: 1.05rem; margin: 1.5rem 0 0.3rem; }
 .criterion { border-left: 4px solid #0072B2; padding: 0.3rem 0.8rem; background: #f4f8fb; }
 """
 
@@ -401,20 +403,32 @@ def _nav(keys: list[str], titles: dict[str, str], here: str | None) -> str:
     return "<nav class='top' aria-label='pages'>" + "".join(items) + "</nav>"
 
 
-def _findings_table(findings: list[tuple[str, Finding]], from_summary: bool) -> str:
+def _findings_table(findings: list[tuple[str, Finding | Outcome]], from_summary: bool) -> str:
     """The verdict table: claim, our number, verdict and why, each row linked."""
     rows = []
     for key, f in findings:
         target = f"#{f.figure}" if f.figure else f"#table-{f.table}"
         href = (f"{key}/index.html" if from_summary else "") + target
-        verdict = ("<span class='verdict yes'>reproduced</span>" if f.reproduced
-                   else "<span class='verdict no'>differs</span>")
+        if isinstance(f, Finding):
+            verdict = ("<span class='verdict yes'>reproduced</span>" if f.reproduced
+                       else "<span class='verdict no'>differs</span>")
+        else:  # words of the success criterion, or a count
+            cls = {True: "yes", False: "no", None: "part"}[f.good]
+            verdict = f"<span class='verdict {cls}'>{html.escape(f.verdict)}</span>"
         rows.append(f"<tr><td><a href='{href}'>{html.escape(f.question)}</a></td>"
                     f"<td>{html.escape(f.paper)}</td><td class='num'>{html.escape(f.ours)}</td>"
                     f"<td>{verdict}</td><td>{html.escape(f.why)}</td></tr>")
     return ("<div class='table-wrap'><table class='summary'><thead><tr><th>question</th>"
             "<th>the paper</th><th>auvctl</th><th>verdict</th><th>why</th></tr></thead>"
             f"<tbody>{''.join(rows)}</tbody></table></div>")
+
+
+def _tally_html(key: str, t: Tally, from_summary: bool) -> str:
+    """A count table of the summary under its linked title."""
+    href = (f"{key}/index.html" if from_summary else "") + f"#{t.link}"
+    table = replace(t.table, columns=[column_label(c) for c in t.table.columns], caption="")
+    return (f"<h3><a href='{href}'>{html.escape(t.title)}</a></h3>"
+            f"<div class='table-wrap'>{_breakable_headers(table.to_html())}</div>")
 
 
 def _table_html(t: TableOut) -> str:
@@ -434,8 +448,10 @@ def _table_html(t: TableOut) -> str:
 def _study_page(r: StudyResult, keys: list[str], titles: dict[str, str]) -> str:
     parts = [_nav(keys, titles, r.key), f"<h1>{html.escape(r.title)}</h1>",
              f"<p>{html.escape(r.intro)}</p>"]
-    if r.findings:
-        parts += ["<h2>Verdict</h2>", _findings_table([(r.key, f) for f in r.findings], False)]
+    if r.findings or r.outcomes:
+        parts += ["<h2>Verdict</h2>",
+                  _findings_table([(r.key, f) for f in [*r.findings, *r.outcomes]], False)]
+    parts.extend(_tally_html(r.key, t, False) for t in r.tallies)
     if r.comparisons:
         rows = "".join(
             f"<tr><td>{html.escape(c.quantity)}</td>"
@@ -500,14 +516,17 @@ def write_index(outcome: ReportOutcome, quick: bool) -> Path:
     ]
     # The paper's figures in its order, then the fault table, then the strategies.
     order = {key: i for i, key in enumerate(_FINDINGS_ORDER)}
-    findings = [(r.key, f) for r in sorted(outcome.results,
-                                           key=lambda r: order.get(r.key, len(order)))
-                for f in r.findings]
-    if findings:
+    ordered = sorted(outcome.results, key=lambda r: order.get(r.key, len(order)))
+    findings = [(r.key, f) for r in ordered for f in r.findings]
+    rows = findings + [(r.key, o) for r in ordered for o in r.outcomes]
+    if rows:
         n_yes = sum(f.reproduced for _, f in findings)
-        parts.append(f"<p>{n_yes} of {len(findings)} claims reproduced. Each number is read "
-                     "from its study's table; each question links to its evidence.</p>")
-        parts.append(_findings_table(findings, True))
+        parts.append(f"<p>{n_yes} of {len(findings)} numbered claims of the paper reproduced"
+                     + (", then the strategies judged by the success criterion below"
+                        if len(rows) > len(findings) else "")
+                     + ". Each number is read from its study's table when the report runs; "
+                       "each question links to its evidence.</p>")
+        parts.append(_findings_table(rows, True))
     else:
         parts.append("<p>No study that judges a claim of the paper ran.</p>")
     criteria = list(dict.fromkeys(r.criterion for r in outcome.results if r.criterion))
@@ -515,6 +534,7 @@ def write_index(outcome: ReportOutcome, quick: bool) -> Path:
         parts.append("<p class='criterion'><strong>Success criterion</strong> of the "
                      "fault-tolerance work: a run passes when " + html.escape(criteria[0])
                      + ".</p>")
+    parts.extend(_tally_html(r.key, t, True) for r in ordered for t in r.tallies)
     parts.append("</section>")
     parts.append("<section id='studies'><h2>Studies</h2><ul>")
     for r in outcome.results:

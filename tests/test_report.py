@@ -167,7 +167,8 @@ def test_summary_rows_are_the_study_tables_numbers(report):
 
     findings = {(r.key, f.question): f for r in report.results for f in r.findings}
     # One row per claim the summary answers (paper figures, fault table, strategies).
-    questions = " ".join(q for _, q in findings)
+    questions = " ".join([q for _, q in findings]
+                         + [o.question for r in report.results for o in r.outcomes])
     for topic in ("Fig. 5", "Fig. 9", "Fig. 12", "Fault table", "Strategies"):
         assert topic in questions, topic
     for (key, _), f in findings.items():
@@ -199,6 +200,54 @@ def test_summary_rows_are_the_study_tables_numbers(report):
                      if q.startswith("Fig. 12") and "heading" in q)
     assert not heading12.reproduced and heading12.value > 1.0
     assert "Success criterion" in page
+
+
+def _csv_rows(report, key: str, stem: str) -> list[dict]:
+    import csv
+
+    with (report.index.parent / key / f"{stem}.csv").open(newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_summary_outcomes_are_the_study_tables_words(report):
+    # Every strategy row of the summary says what the criterion table says (its outcome
+    # column, read again from the CSV), in the criterion's words; the map's counts add up to
+    # its table, outcome by outcome; the sweep's counts are its "inside" columns.
+    from auvctl.studies import outcome_words
+    from auvctl.success import OUTCOMES
+
+    results = {r.key: r for r in report.results}
+    page = report.index.read_text()
+    ft = results["fault_tolerance"]
+    criterion = {r["strategy"]: r for r in _csv_rows(report, "fault_tolerance",
+                                                     "case2_criterion")}
+    assert len(ft.outcomes) == len(criterion) == 3
+    for o in ft.outcomes:
+        row = criterion[o.question.split(": ", 1)[1]]
+        assert o.verdict == outcome_words(row["outcome"])
+        assert o.good == (row["outcome"] == "pass")
+        assert f"cross-track {float(row['max cross-track [m]']):.3g} m" in o.ours
+        assert o.verdict in page and o.why.replace("'", "&#x27;") in page
+    # The words cover every outcome and never repeat (one vocabulary).
+    assert len({outcome_words(x) for x in OUTCOMES}) == len(OUTCOMES)
+    fm = results["fault_map"]
+    assert [t.link for t in fm.tallies] == ["fault-map-paper_heatmap",
+                                            "fault-map-bluerov2_heatmap"]
+    for t in fm.tallies:
+        rows = _csv_rows(report, "fault_map", t.link.replace("_heatmap", "_table"))
+        cols = t.table.columns
+        for line in t.table.rows:
+            mine = [r["outcome"] for r in rows if r["strategy"] == line[1]]
+            assert line[-1] == len(mine) == sum(line[2:-1])
+            for col, n in zip(cols[2:-1], line[2:-1], strict=True):
+                assert n == sum(outcome_words(x) + " [count]" == col for x in mine)
+        assert t.title in page
+    (sw,) = results["case2_sweep"].outcomes
+    rows = _csv_rows(report, "case2_sweep", "case2_sweep")
+    k = sum(r["inside (point)"] == "yes" for r in rows)
+    j = sum(r["inside (path)"] == "yes" for r in rows)
+    assert sw.ours == f"{k} of {len(rows)} with the error from the point, {j} of {len(rows)} from the path"
+    assert sw.good == bool(k or j)
 
 
 def _num(text: str):
@@ -433,6 +482,14 @@ def _fake_results():
     add_finding(b, "Fig. 12: heading", "slight", table="metrics", row="Case 2, pinv",
                 column="max |heading| [rad]", unit="rad", low=0, high=0.2, why="T1 lost.")
     b.criterion = "the path is kept"
+    from auvctl.studies import Outcome, Tally
+
+    b.outcomes.append(Outcome("Strategies (Case 2): a strategy", "path tracked",
+                              "cross-track 0.5 m", "path lost", False,
+                              "path: cross-track 0.5 m (bound 0.1).", "metrics"))
+    b.tallies.append(Tally("Map: outcomes per strategy",
+                           Table(["strategy", "path lost [count]"], rows=[["s", 3]]),
+                           "metrics"))
     return a, b
 
 
@@ -474,6 +531,15 @@ def test_summary_page_comes_first_and_each_study_page_leads_back(tmp_path):
     assert "a run passes when the path is kept." in page
     assert "broken: failed" in page and "RuntimeError: no" in page
     assert "href='thruster/index.html#fig'" in page
+    # An outcome row comes after the numbered claims, in its own words, linked to its
+    # table; a tally under its linked title, after the success criterion.
+    assert page.index("Fig. 12") < page.index("Strategies (Case 2): a strategy")
+    assert "<span class='verdict no'>path lost</span>" in page
+    assert "href='paper_cases/index.html#table-metrics'>Strategies" in page
+    assert (page.index("Success criterion") < page.index(
+        "<h3><a href='paper_cases/index.html#metrics'>Map: outcomes per strategy</a></h3>")
+        < page.index("<h2>Studies"))
+    assert "<th>path lost [count]</th>" in page
     study = (tmp_path / "thruster" / "index.html").read_text()
     assert "href='../index.html'" in study and "<img src=\"fig.png\"" in study
     assert "<th>τ formula [s]</th>" in study and "tau_formula_s" not in study

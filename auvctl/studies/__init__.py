@@ -20,8 +20,9 @@ from typing import Protocol
 from ..exceptions import InputError
 from ..tables import Table, format_value
 
-__all__ = ["FigureOut", "TableOut", "Comparison", "Finding", "StudyResult", "STUDIES",
-           "load_study", "count_runs", "table_cell", "add_finding", "Study"]
+__all__ = ["FigureOut", "TableOut", "Comparison", "Finding", "Outcome", "Tally",
+           "StudyResult", "STUDIES", "load_study", "count_runs", "table_cell", "table_text",
+           "add_finding", "outcome_words", "Study"]
 
 
 @dataclass(frozen=True)
@@ -139,6 +140,89 @@ class Finding:
         return f"{format_value(self.value, 3)}{unit}"
 
 
+@dataclass(frozen=True)
+class Outcome:
+    """One row of the report's summary whose verdict is words, not a range: a strategy's
+    outcome by the success criterion (:mod:`auvctl.success`), or how many settings of a
+    sweep reach the paper's ranges.
+
+    The study builds it from its own tables when it runs (never from text typed in), so a
+    re-run after a change of the strategies or of the criterion gives the new words.
+
+    Attributes
+    ----------
+    question : str
+        What is asked (``"Strategies (Case 2): fault-aware strategy"``).
+    paper : str
+        The paper's claim, as it states it.
+    ours : str
+        Our numbers, with units, in a few words.
+    verdict : str
+        The verdict in the criterion's words (``"path kept, heading not controlled"``).
+    good : bool or None
+        True: as the paper claims (or the run passes); False: not; None: in part.
+    why : str
+        One line: the numbers behind the verdict.
+    table : str
+        Stem of the study's table the numbers come from.
+    figure : str, default ""
+        Stem of the study's figure that shows it ("" : the table is the evidence).
+    """
+
+    question: str
+    paper: str
+    ours: str
+    verdict: str
+    good: bool | None
+    why: str
+    table: str
+    figure: str = ""
+
+
+@dataclass(frozen=True)
+class Tally:
+    """A count table of the report's summary (the fault map's outcomes per vehicle and
+    strategy), computed by the study from its tables.
+
+    Attributes
+    ----------
+    title : str
+        Heading of the table in the summary.
+    table : Table
+        The counts (labelled columns).
+    link : str
+        Anchor on the study's page the title links to (a figure or ``table-<stem>``).
+    """
+
+    title: str
+    table: Table
+    link: str
+
+
+#: How the summary writes each outcome of :data:`auvctl.success.OUTCOMES`; an outcome not
+#: listed (a new one) is written as the criterion names it.
+_OUTCOME_WORDS = {
+    "pass": "path and heading kept",
+    "heading not controlled": "path kept, heading not controlled",
+    "fail: heading": "path kept, heading lost",
+    "fail: path": "path lost",
+    "error": "run stopped with an error",
+}
+
+
+def outcome_words(outcome: str) -> str:
+    """The summary's words for an outcome of the success criterion (``"pass"`` ->
+    ``"path and heading kept"``, ``"fail: path"`` -> ``"path lost"``, ...).
+
+    Parameters
+    ----------
+    outcome : str
+        One of :data:`auvctl.success.OUTCOMES` (or an outcome added to it later, written
+        as it is).
+    """
+    return _OUTCOME_WORDS.get(outcome, outcome)
+
+
 @dataclass
 class StudyResult:
     """What a study produced.
@@ -155,6 +239,10 @@ class StudyResult:
         Outputs in the order the report shows them.
     findings : list of Finding
         The study's rows of the report's summary (paper claim, our number, verdict).
+    outcomes : list of Outcome
+        Further rows of the summary whose verdict is words (after the findings).
+    tallies : list of Tally
+        Count tables of the summary (after the verdict table).
     criterion : str
         The success criterion the study judges fault tolerance by, in a sentence ("" : none);
         the summary states it.
@@ -167,6 +255,8 @@ class StudyResult:
     tables: list[TableOut] = field(default_factory=list)
     comparisons: list[Comparison] = field(default_factory=list)
     findings: list[Finding] = field(default_factory=list)
+    outcomes: list[Outcome] = field(default_factory=list)
+    tallies: list[Tally] = field(default_factory=list)
     criterion: str = ""
 
 
@@ -244,6 +334,26 @@ def count_runs(progress: Callable[[str], None] | None, name: str, total: int
     return on_row
 
 
+def _cell(tables: list[TableOut], stem: str, row: tuple[str, ...] | str,
+          column: str) -> object:
+    """The cell of :func:`table_cell`, whatever its type."""
+    row = (row,) if isinstance(row, str) else tuple(row)
+    found = [t.table for t in tables if t.stem == stem]
+    if not found:
+        raise InputError(f"table_cell: no table {stem!r}; the study has "
+                         f"{', '.join(t.stem for t in tables) or 'none'}")
+    table = found[0]
+    if column not in table.columns:
+        raise InputError(f"table_cell: table {stem!r} has no column {column!r}; its columns: "
+                         f"{', '.join(table.columns)}")
+    rows = [r for r in table.rows
+            if tuple(format_value(c) for c in r[:len(row)]) == row]
+    if len(rows) != 1:
+        raise InputError(f"table_cell: expected one row of {stem!r} starting {row}, found "
+                         f"{len(rows)}")
+    return rows[0][table.columns.index(column)]
+
+
 def table_cell(tables: list[TableOut], stem: str, row: tuple[str, ...] | str,
                column: str) -> float:
     """The number in one cell of a study's table.
@@ -270,25 +380,28 @@ def table_cell(tables: list[TableOut], stem: str, row: tuple[str, ...] | str,
         If no table, row or column matches, more than one row matches, or the cell is not
         a number.
     """
-    row = (row,) if isinstance(row, str) else tuple(row)
-    found = [t.table for t in tables if t.stem == stem]
-    if not found:
-        raise InputError(f"table_cell: no table {stem!r}; the study has "
-                         f"{', '.join(t.stem for t in tables) or 'none'}")
-    table = found[0]
-    if column not in table.columns:
-        raise InputError(f"table_cell: table {stem!r} has no column {column!r}; its columns: "
-                         f"{', '.join(table.columns)}")
-    rows = [r for r in table.rows
-            if tuple(format_value(c) for c in r[:len(row)]) == row]
-    if len(rows) != 1:
-        raise InputError(f"table_cell: expected one row of {stem!r} starting {row}, found "
-                         f"{len(rows)}")
-    value = rows[0][table.columns.index(column)]
+    value = _cell(tables, stem, row, column)
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise InputError(f"table_cell: {stem!r} [{row}, {column!r}] is {value!r}, expected "
                          "a number")
     return float(value)
+
+
+def table_text(tables: list[TableOut], stem: str, row: tuple[str, ...] | str,
+               column: str) -> str:
+    """The text in one cell of a study's table (as :func:`table_cell`, for a word such as
+    an outcome).
+
+    Raises
+    ------
+    InputError
+        As :func:`table_cell`, and if the cell is not text.
+    """
+    value = _cell(tables, stem, row, column)
+    if not isinstance(value, str):
+        raise InputError(f"table_text: {stem!r} [{row}, {column!r}] is {value!r}, expected "
+                         "text")
+    return value
 
 
 def add_finding(result: StudyResult, question: str, paper: str, *, table: str,

@@ -16,10 +16,10 @@ from ..exceptions import ParameterError
 from ..plotting._style import save_figure
 from ..plotting.fault_tolerance import sweep_grid_plot
 from ..tables import Table
-from . import FigureOut, StudyResult, TableOut, count_runs
+from . import FigureOut, Outcome, StudyResult, TableOut, count_runs
 
 __all__ = ["TITLE", "run", "CAMPAIGN", "DOFS", "envelope_ratios", "inside", "grid_axes",
-           "sweep_table", "conclusion"]
+           "sweep_table", "conclusion", "sweep_outcome"]
 
 TITLE = "Case 2 swept as a grid: which settings reach Fig. 12's ranges"
 
@@ -136,6 +136,56 @@ def conclusion(rows: Sequence[Mapping[str, Any]], envelope: PaperEnvelope) -> st
     return " ".join(parts)
 
 
+def sweep_outcome(table: Table, envelope: PaperEnvelope, figure: str = "") -> Outcome:
+    """The summary row of the sweep: how many combinations of :func:`sweep_table`'s
+    ``table`` are inside ``envelope`` by each error measure, and which, counted from its
+    ``inside`` columns.
+
+    Parameters
+    ----------
+    table : Table
+        The sweep table.
+    envelope : PaperEnvelope
+        Fig. 12's.
+    figure : str, default ""
+        Stem of the grid figure, for the link.
+
+    Returns
+    -------
+    Outcome
+    """
+    c = table.columns
+    n = len(table.rows)
+
+    def setting(r: list) -> str:
+        return (f"{r[0]}, v_max {r[c.index('v_max [m/s]')]:g}, w_max "
+                f"{r[c.index('w_max [rad/s]')]:g}, yaw weight {r[c.index('yaw weight [-]')]:g}")
+
+    inside_by, why = {}, []
+    for measure, what in (("point", "the reference point"), ("path", "the path")):
+        ok = [r for r in table.rows if r[c.index(f"inside ({measure})")] == "yes"]
+        inside_by[measure] = len(ok)
+        if not ok:
+            why.append(f"from {what}: none")
+            continue
+        refs = list(dict.fromkeys(r[0] for r in ok))
+        heads = [r[c.index("max |heading| [rad]")] for r in ok]
+        why.append(f"from {what}: " + "; ".join(
+            _describe([setting(r) for r in ok if r[0] == ref]) for ref in refs)
+            + f" (heading {min(heads):.3f}-{max(heads):.3f} rad)")
+    k, j = inside_by["point"], inside_by["path"]
+    either = sum("yes" in (r[c.index("inside (point)")], r[c.index("inside (path)")])
+                 for r in table.rows)
+    ranges = (f"x, y, z within ±{envelope.bound('x'):g}, ±{envelope.bound('y'):g}, "
+              f"±{envelope.bound('z'):g} m, heading within ±{envelope.bound('psi'):g} rad")
+    return Outcome(
+        f"{envelope.figure} (Case 2): which settings of the grid sweep reach its ranges",
+        f"{envelope.figure}: {ranges} (settings not all stated)",
+        f"{k} of {n} with the error from the point, {j} of {n} from the path",
+        f"reached by {either} of {n} settings" if either else f"reached by none of {n}",
+        bool(either), "Inside: " + "; ".join(why) + ".", "case2_sweep", figure)
+
+
 def horizontal_end(overrides: Sequence[str]) -> float:
     """When the vehicle of ``paper-case2`` with ``overrides`` arrives (within the stepping
     radius) at the last waypoint before the ascent: the end of its horizontal motion [s]
@@ -239,4 +289,5 @@ def run(out: Path, quick: bool = False,
     table = sweep_table(rows, env)
     table.save(out / "case2_sweep")
     result.tables.append(TableOut("case2_sweep", table))
+    result.outcomes.append(sweep_outcome(table, env, "case2_sweep_grid"))
     return result

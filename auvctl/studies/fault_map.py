@@ -20,9 +20,9 @@ from ..scenario import load_scenario
 from ..strategy import STRATEGIES
 from ..success import OUTCOMES, row_outcome
 from ..tables import Table
-from . import FigureOut, StudyResult, TableOut, count_runs
+from . import FigureOut, StudyResult, TableOut, Tally, count_runs, outcome_words
 
-__all__ = ["TITLE", "run", "CAMPAIGNS", "map_table"]
+__all__ = ["TITLE", "run", "CAMPAIGNS", "map_table", "outcome_tally"]
 
 TITLE = "Fault-tolerance map: which faults each strategy survives"
 
@@ -67,6 +67,39 @@ def map_table(rows: list[dict], strategies: list[str], caption: str) -> Table:
                            r.get("finish_time_s"), r.get("offset_heading_change_rad"),
                            r.get("max_heading_deviation_rad"), row_outcome(r)])
     return table
+
+
+def outcome_tally(table: Table, vehicle: str) -> Table:
+    """How many fault sets end in each outcome, per strategy, counted from the ``outcome``
+    column of a :func:`map_table`.
+
+    One column per outcome of :data:`auvctl.success.OUTCOMES` in its order (an outcome the
+    criterion adds gets its column), the ``error`` column only where a run stopped with
+    one, and any outcome found in the table but not in that list after them, so no run
+    goes uncounted.
+
+    Parameters
+    ----------
+    table : Table
+        The map table.
+    vehicle : str
+        The vehicle's name, for the first column.
+
+    Returns
+    -------
+    Table
+    """
+    i_s, i_o = table.columns.index("strategy"), table.columns.index("outcome")
+    found = [r[i_o] for r in table.rows]
+    outcomes = [o for o in OUTCOMES if o != "error" or "error" in found]
+    outcomes += [o for o in dict.fromkeys(found) if o not in outcomes]
+    strategies = list(dict.fromkeys(r[i_s] for r in table.rows))
+    counts = Table(["vehicle", "strategy", *(f"{outcome_words(o)} [count]" for o in outcomes),
+                    "fault sets [count]"])
+    for s in strategies:
+        mine = [r[i_o] for r in table.rows if r[i_s] == s]
+        counts.add_row([vehicle, s, *(mine.count(o) for o in outcomes), len(mine)])
+    return counts
 
 
 def _gains_table() -> Table:
@@ -185,6 +218,10 @@ def run(out: Path, quick: bool = False,
         table = map_table(rows, strategies, f"{vehicle}: per fault set and strategy")
         table.save(out / f"{name}_table")
         result.tables.append(TableOut(f"{name}_table", table))
+        result.tallies.append(Tally(
+            f"Fault-tolerance map, {vehicle}: outcomes of the {n_sets} fault set"
+            f"{'s' * (n_sets != 1)} per strategy", outcome_tally(table, vehicle),
+            f"{name}_heatmap"))
         failed = [r for r in rows if r["status"] != "ok"]
         if failed:
             result.intro += (f" {vehicle}: {len(failed)} runs stopped with an error (listed "

@@ -21,11 +21,29 @@ from ..plotting._style import save_figure
 from ..plotting.fault_tolerance import heading_profile_plot
 from ..scenario import load_scenario
 from ..simulation.result import SimulationResult
-from ..success import OFFSET_RAD, OFFSET_TOLERANCE_RAD, PAPER_AUV, finish_time, judge, run_offset
-from ..tables import Table
-from . import Comparison, FigureOut, StudyResult, TableOut, add_finding
+from ..success import (
+    OFFSET_CROSS_TRACK_M,
+    OFFSET_RAD,
+    OFFSET_TOLERANCE_RAD,
+    PAPER_AUV,
+    SuccessCriterion,
+    finish_time,
+    judge,
+    run_offset,
+)
+from ..tables import Table, format_value
+from . import (
+    Comparison,
+    FigureOut,
+    Outcome,
+    StudyResult,
+    TableOut,
+    outcome_words,
+    table_cell,
+    table_text,
+)
 
-__all__ = ["TITLE", "run", "settled_mask", "ROBUSTNESS"]
+__all__ = ["TITLE", "run", "settled_mask", "ROBUSTNESS", "criterion_outcome", "criterion_text"]
 
 TITLE = "Case 2 done right: the paper's envelopes, a fault-tolerant strategy, one criterion"
 
@@ -307,23 +325,75 @@ def criterion_text() -> str:
             "criterion')")
 
 
+#: The paper's claim for Case 2 (Figs. 10-12), beside each strategy's outcome.
+_PAPER_CASE2 = "path still tracked, errors about 0.4 m at most, a slight disorientation " \
+    "(Figs. 10-12)"
+
+
+def criterion_outcome(result: StudyResult, stem: str, row: tuple[str, ...] | str,
+                      question: str, paper: str, figure: str = "",
+                      criterion: SuccessCriterion = PAPER_AUV) -> Outcome:
+    """A summary row for one run judged by the success criterion, read from a table with
+    the columns of the Case 2 criterion table (``max cross-track [m]``, ``final error
+    [m]``, ``offset test: heading change [rad]``, ``offset run cross-track [m]``, the
+    heading deviation column and ``outcome``).
+
+    Parameters
+    ----------
+    result : StudyResult
+        The study; the table must be in ``result.tables``.
+    stem : str
+        The table.
+    row : tuple of str, or str
+        The run's leading cells.
+    question, paper, figure : str
+        As :class:`~auvctl.studies.Outcome`.
+    criterion : SuccessCriterion, default PAPER_AUV
+        The thresholds the run was judged by (written beside the numbers).
+
+    Returns
+    -------
+    Outcome
+    """
+    tables = result.tables
+
+    def cell(column: str) -> float | None:
+        (t,) = [t.table for t in tables if t.stem == stem]
+        col = next(c for c in t.columns if c.startswith(column))
+        try:
+            return table_cell(tables, stem, row, col)
+        except InputError:  # an em dash: not run (the path was lost first)
+            return None
+
+    outcome = table_text(tables, stem, row, "outcome")
+    xt, fe = cell("max cross-track"), cell("final error")
+    change, off_xt = cell("offset test: heading change"), cell("offset run cross-track")
+    dev = cell("max |heading - its command|")
+    ours = f"cross-track {format_value(xt, 3)} m"
+    parts = [f"path: cross-track {format_value(xt, 3)} m (bound {criterion.max_cross_track:g}"
+             f"), final error {format_value(fe, 2)} m (bound {criterion.final_error:g})"]
+    if change is None:
+        parts.append("heading: offset test not run (path lost)")
+    else:
+        lo, hi = OFFSET_RAD - OFFSET_TOLERANCE_RAD, OFFSET_RAD + OFFSET_TOLERANCE_RAD
+        ours += f"; heading moved {format_value(change, 2)} rad for a {OFFSET_RAD:g} rad offset"
+        heading = (f"heading: moved {format_value(change, 2)} rad when its command moved "
+                   f"{OFFSET_RAD:g} rad (controlled: {lo:g}-{hi:g}; offset run cross-track "
+                   f"{format_value(off_xt, 2)} m, bound {OFFSET_CROSS_TRACK_M:g})")
+        if dev is not None and criterion.max_heading_deviation is not None:
+            heading += (f", at most {format_value(dev, 2)} rad from its command (bound "
+                        f"{criterion.max_heading_deviation:g})")
+        parts.append(heading)
+    return Outcome(question, paper, ours, outcome_words(outcome), outcome == "pass",
+                   "; ".join(parts) + ".", stem, figure)
+
+
 def _findings(result: StudyResult) -> None:
     """The strategies' rows of the report's summary, from the criterion table."""
     result.criterion = criterion_text()
-    row = CRITERION_RUNS[1][0]  # the fault-aware strategy
-    add_finding(result, "Strategies (Case 2): path kept by the fault-aware strategy",
-                "path still tracked, errors about 0.4 m at most (Figs. 10-12)",
-                table="case2_criterion", row=row, column="max cross-track [m]", unit="m",
-                low=0.0, high=0.4,
-                why="The guidance commands the heading in which T2 and T3 push along the "
-                    "path; the prioritised QP puts position before heading.",
-                figure="ftc_heading")
-    add_finding(result, "Strategies (Case 2): heading controlled by the fault-aware "
-                "strategy (offset test of the success criterion)",
-                "a slight disorientation (heading axis ±0.2 rad): a heading still held",
-                table="case2_criterion", row=row,
-                column="offset test: heading change [rad]", unit="rad",
-                low=OFFSET_RAD - OFFSET_TOLERANCE_RAD, high=OFFSET_RAD + OFFSET_TOLERANCE_RAD,
-                why="Its heading stays near its command, but does not follow a "
-                    f"{OFFSET_RAD:g} rad offset of it: the path, not the controller, sets it "
-                    "(outcome: heading not controlled).", figure="ftc_heading")
+    for label, name, overrides in CRITERION_RUNS:
+        paper = (_PAPER_CASE2 if name == "paper-case2" and not overrides  # the paper's own
+                 else "not in the paper (a strategy auvctl adds)")
+        result.outcomes.append(criterion_outcome(
+            result, "case2_criterion", label, f"Strategies (Case 2): {label}", paper,
+            figure="ftc_heading" if name == "paper-case2-ftc" else ""))
