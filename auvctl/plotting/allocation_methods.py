@@ -94,9 +94,13 @@ def cost_accuracy_plot(comparisons: dict[str, MethodComparison], fig: Figure | N
                 ax.scatter(us, met, color=colour, s=40, edgecolor="k", linewidth=0.4, zorder=3)
                 pts.append((met, us, m, ang))
             # Methods with the same met share sit on one line (every sample met, or the
-            # pseudo-inverse family on the same misses): their labels go in a stack, in
-            # order of cost, above the 100 % line or below a lower one, each with a thin
-            # line to its marker. A method alone on its line is labelled beside it.
+            # pseudo-inverse family on the same misses): their labels go in a column just
+            # right of the panel, above the 100 % line or below a lower one, each with a
+            # straight leader to its marker. The cheapest method's label is the farthest
+            # from its line: two leaders from one line to one column then never cross
+            # (the one from further left ends further out), and no leader crosses a label
+            # (all labels start where the leaders end). A method alone on its line is
+            # labelled beside it.
             rows: list[list[tuple[float, float, str, float]]] = []
             for p in sorted(pts):
                 if rows and p[0] - rows[-1][0][0] < 1.0:
@@ -104,28 +108,23 @@ def cost_accuracy_plot(comparisons: dict[str, MethodComparison], fig: Figure | N
                 else:
                     rows.append([p])
             ax.set_xscale("log")
-            lo, hi = np.log10(ax.get_xlim())
-
-            def align(us: float, lo: float = lo, hi: float = hi) -> str:  # inside the panel
-                f = (np.log10(us) - lo) / (hi - lo)
-                return "left" if f < 0.2 else "right" if f > 0.8 else "center"
-
-            n_top = sum(len(row) for row in rows if row[0][0] >= 99.5)
+            n_top = sum(len(row) for row in rows if len(row) > 1 and row[0][0] >= 99.5)
             for row in rows:
                 row.sort(key=lambda p: p[1])
                 up = row[0][0] >= 99.5
+                n = len(row)
                 for k, (met, us, m, ang) in enumerate(row):
                     text = f"{m} ({ang:.0f} deg)"
-                    if len(row) == 1 and not up:
+                    if n == 1:
                         ax.annotate(text, (us, met), fontsize=7, xytext=(6, -3),
                                     textcoords="offset points")
                         continue
-                    y = 106 + 6 * k if up else met - 8 - 6 * k
-                    ax.annotate(text, (us, met), xytext=(us, y), textcoords="data",
-                                fontsize=7, ha=align(us), va="bottom" if up else "top",
-                                bbox={"fc": "white", "ec": "none", "pad": 0.4},
+                    y = 106 + 6 * (n - 1 - k) if up else met - 8 - 6 * (n - 1 - k)
+                    ax.annotate(text, (us, met), xytext=(1.02, y),
+                                textcoords=("axes fraction", "data"), fontsize=7,
+                                ha="left", va="center", annotation_clip=False,
                                 arrowprops={"arrowstyle": "-", "lw": 0.5, "color": "0.55",
-                                            "shrinkA": 0, "shrinkB": 3})
+                                            "shrinkA": 1, "shrinkB": 3})
             ax.set_xlabel("time per call [us] (log scale)")
             ax.set_ylabel("demands met exactly [% of attainable set]")
             ax.set_ylim(-5, 112 + 6 * n_top)
