@@ -611,3 +611,26 @@ def test_log_axis_tick_labels_are_drawn_as_mathtext(tmp_path):
     plt.close(control)
     ours, plain = glyphs(tmp_path / "ours.svg"), glyphs(tmp_path / "plain.svg")
     assert ours < plain and len(plain - ours) >= 9, (sorted(ours), sorted(plain))
+
+
+def test_error_figure_shows_round_off_as_such():
+    # A straight leg along x: y and heading never move, their errors are round-off (1e-19 m)
+    # or exactly 0. Their panels are drawn on a fixed +-1e-9 axis, every tick label short
+    # (no 20-digit numbers), the scale as an offset text.
+    import matplotlib.pyplot as plt
+
+    import auvctl as ac
+    from auvctl.plotting.simulation import error_plot
+
+    r = ac.load_scenario("paper-case1", ["path.waypoints=[[0,0,0],[3,0,0]]",
+                                         "duration=60"]).run()
+    assert 0 < abs(r.error()[:, 1]).max() < 1e-15
+    fig = error_plot(r)
+    fig.canvas.draw()
+    for ax in fig.axes:
+        labels = [t.get_text() for t in ax.get_yticklabels()]
+        assert max(len(t) for t in labels) <= 7, (ax.get_ylabel(), labels)
+    y_axis = next(ax for ax in fig.axes if ax.get_ylabel().startswith("y error"))
+    assert y_axis.get_ylim() == (-1e-9, 1e-9)
+    assert "(round-off)" in " ".join(t.get_text() for t in y_axis.texts)
+    plt.close(fig)

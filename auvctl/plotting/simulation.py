@@ -252,6 +252,12 @@ def thrust_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.
     return fig
 
 
+#: Largest error drawn as round-off [m or rad]: errors of a DOF the run never moves are sums
+#: of rounding errors of the 1e2 m coordinates (1e-14 m each, 1e4 steps); 1e-9 is far above
+#: them and far below any error a controller leaves.
+_ROUND_OFF = 1e-9
+
+
 def error_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.Figure:
     """Tracking error of each degree of freedom against time (paper Figs. 9 and 12).
 
@@ -283,11 +289,19 @@ def error_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.F
             _mark_faults(ax, result, label=(j == 0))
             ax.set_ylabel(_DOF_LABELS[j][0], parse_math=True)
             peak = float(np.max(np.abs(wrapped[:, j])))
-            ax.annotate(f"max |.| = {peak:.3g} {_DOF_LABELS[j][1]}", xy=(0.99, 0.04),
+            note = ""
+            if peak < _ROUND_OFF:
+                # Round-off, not an error: drawn on a fixed +-_ROUND_OFF axis (flat at 0)
+                # rather than autoscaled to 1e-19 with 20-digit tick labels.
+                ax.set_ylim(-_ROUND_OFF, _ROUND_OFF)
+                note = " (exactly)" if peak == 0.0 else " (round-off)"
+            if peak >= 1e-3 and j < 3:
+                ax.ticklabel_format(axis="y", style="plain")
+            else:  # small numbers: a power of ten above the axis, short tick labels
+                ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
+            ax.annotate(f"max |.| = {peak:.3g} {_DOF_LABELS[j][1]}{note}", xy=(0.99, 0.04),
                         xycoords="axes fraction", ha="right", va="bottom", fontsize=8,
                         bbox={"boxstyle": "round", "fc": "white", "ec": "0.8", "alpha": 0.9})
-            if j < 3:
-                ax.ticklabel_format(axis="y", style="plain")
         _annotate_faults(axes[0, 1], result)
         for ax in axes[2]:
             ax.set_xlabel("time t [s]")
