@@ -126,6 +126,8 @@ _TEXT_ON = {"pass": "white", "heading not controlled": "black", "fail: heading":
             "fail: path": "white", "error": "black"}
 _SHORT = {"pass": "pass", "heading not controlled": "n.c.",
           "fail: heading": "heading", "fail: path": "path", "error": "error"}
+#: Colour of an outcome the criterion adds later (light grey, black text), until it gets one.
+_OTHER = "#DDDDDD"
 
 
 def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
@@ -194,13 +196,15 @@ def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
                 if r is not None:
                     code[i, j] = labels.index(row_outcome(r))
         axes[3].imshow(code, aspect="auto", vmin=-0.5, vmax=len(labels) - 0.5,
-                       cmap=ListedColormap([_COLOURS[k] for k in labels]))
+                       cmap=ListedColormap([_COLOURS.get(k, _OTHER) for k in labels]))
         axes[3].set_title("outcome (auvctl.success)\nn.c.: heading not controlled",
                           fontsize=8)
         for (i, j), v in np.ndenumerate(code):
-            axes[3].text(j, i, "" if np.isnan(v) else _SHORT[labels[int(v)]], ha="center",
-                         va="center", fontsize=8,
-                         color="black" if np.isnan(v) else _TEXT_ON[labels[int(v)]])
+            if np.isnan(v):
+                continue
+            k = labels[int(v)]
+            axes[3].text(j, i, _SHORT.get(k, k), ha="center", va="center", fontsize=8,
+                         color=_TEXT_ON.get(k, "black"))
         for ax in axes:
             ax.set_xticks(range(len(strategies)))
             ax.set_xticklabels(strategies, rotation=40, ha="right", fontsize=8)
@@ -233,12 +237,25 @@ def sweep_grid_plot(axes: Sequence[Sequence[str]], ratios: Mapping[tuple[str, st
     -------
     matplotlib.figure.Figure
     """
+    from matplotlib.colors import TwoSlopeNorm
+
     refs, vms, wms, yws = (list(a) for a in axes)
     measures = ("point", "path")
     rows = [(v, w) for v in vms for w in wms]
+
+    def value(label: str) -> str:  # "v_max 0.1" -> "0.1": the axis label names the setting
+        return label.rsplit(" ", 1)[-1]
+
+    found = [v for v in ratios.values() if np.isfinite(v) and v > 0]
+    # Diverging and colour-blind-safe (blue inside the range, red outside), white at a
+    # ratio of 1; the scale spans the ratios found (at least 0.1 to 10), log10.
+    lo = min(-1.0, np.floor(np.log10(min(found)))) if found else -1.0
+    hi = max(1.0, np.ceil(np.log10(max(found)) * 2) / 2) if found else 1.0
+    norm = TwoSlopeNorm(vmin=lo, vcenter=0.0, vmax=hi)
+    cmap = plt.get_cmap("RdBu_r")
     with style():
         if fig is None:
-            fig = plt.figure(figsize=(10.0, 0.32 * len(rows) * len(refs) + 2.6),
+            fig = plt.figure(figsize=(10.0, 0.36 * len(rows) * len(refs) + 2.4),
                              layout="constrained")
         grid = fig.subplots(len(refs), len(measures), squeeze=False, sharex=True,
                             sharey=True)
@@ -250,32 +267,35 @@ def sweep_grid_plot(axes: Sequence[Sequence[str]], ratios: Mapping[tuple[str, st
                 for i, (v, w) in enumerate(rows):
                     for j, y in enumerate(yws):
                         data[i, j] = ratios.get((", ".join((ref, v, w, y)), measure), np.nan)
-                shown = np.log10(np.clip(data, 1e-2, 1e2))
-                im = ax.imshow(shown, aspect="auto", cmap="RdYlGn_r", vmin=-1, vmax=1)
+                shown = np.log10(np.clip(data, 10.0**lo, 10.0**hi))
+                im = ax.imshow(shown, aspect="auto", cmap=cmap, norm=norm)
                 for (i, j), val in np.ndenumerate(data):
                     if np.isnan(val):
                         continue
-                    ax.text(j, i, f"{val:.2g}", ha="center", va="center", fontsize=7)
-                    if val <= 1.0:
-                        ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False,
-                                                   lw=2.0, color="k"))
+                    dark = abs(float(norm(shown[i, j])) - 0.5) > 0.3  # deep blue or red
+                    inside = val <= 1.0
+                    ax.text(j, i, f"{val:.2g}" + (" inside" if inside else ""), ha="center",
+                            va="center", fontsize=8, color="white" if dark else "black",
+                            fontweight="bold" if inside else "normal")
                 ax.set_title(f"{ref}; error from the "
                              f"{'reference point' if measure == 'point' else 'path'}",
                              fontsize=9)
                 ax.set_xticks(range(len(yws)))
-                ax.set_xticklabels(yws, fontsize=8)
+                ax.set_xticklabels([value(y) for y in yws], fontsize=8)
                 if a == len(refs) - 1:
-                    ax.set_xlabel("allocation weight of the yaw residual", fontsize=8)
+                    ax.set_xlabel("allocation weight of the yaw residual [-]", fontsize=8)
                 if b == 0:
                     ax.set_ylabel("v_max [m/s], w_max [rad/s]", fontsize=8)
                 ax.set_yticks(range(len(rows)))
-                ax.set_yticklabels([f"{v}, {w}" for v, w in rows], fontsize=7)
+                ax.set_yticklabels([f"{value(v)}, {value(w)}" for v, w in rows], fontsize=8)
                 ax.grid(False)
         if im is not None:
             cb = fig.colorbar(im, ax=grid, shrink=0.6)
-            cb.set_label("max |error| / axis range, worst of x, y, z, heading [-]")
-            cb.set_ticks([-1, 0, 1])
-            cb.set_ticklabels(["0.1", "1", "10"])
+            cb.set_label("max |error| / axis range, worst of x, y, z, heading [-] "
+                         "(log scale; <= 1: inside)")
+            ticks = [t for t in (-2, -1, 0, 1, 2, 3) if lo <= t <= hi]
+            cb.set_ticks(ticks)
+            cb.set_ticklabels([f"{10.0**t:g}" for t in ticks])
         if title:
             fig.suptitle(title, fontsize=10)
     return fig
