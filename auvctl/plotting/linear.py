@@ -333,7 +333,8 @@ def margin_sweep_plot(table: Table, fig: plt.Figure | None = None,
                     ax_p.plot([h.min() * 0.6], [cont[0]["phase_margin_deg"]], marker="<",
                               color=color, ls="none")
             ax_p.set_title(dof)
-            ax_g.set_xlabel("control period h [s] (log scale)")
+        # One label under the row (five panel-wide labels run into each other).
+        fig.supxlabel("control period h [s] (log scale)", fontsize=10)
         axes[0, 0].set_ylabel("phase margin [deg]")
         axes[1, 0].set_ylabel("gain margin [dB]")
         axes[0, -1].legend(fontsize=7, loc="lower left")

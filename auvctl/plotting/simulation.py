@@ -245,7 +245,7 @@ def thrust_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.
         fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 5),
                    fontsize=8)
         outside = t_max is not None and np.max(np.abs(result.thrust)) < 0.87 * t_max[0]
-        bound = f"; bounds +-{t_max[0]:.1f} N outside the axes" if outside else ""
+        bound = f"; bounds ±{t_max[0]:.1f} N outside the axes" if outside else ""
         faults = ", ".join(_fault_label(f) for f in result.faults)
         fig.suptitle("Thruster forces: " + _title(result) + bound
                      + (f"\nfaults (dotted lines): {faults}" if faults else ""), fontsize=10)
