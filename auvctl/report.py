@@ -77,6 +77,7 @@ nav.top a.here { font-weight: 700; color: #222; text-decoration: none; }
 table.summary { width: 100%; font-size: 0.92rem; }
 table.summary td, table.summary th { text-align: left; }
 table.summary td.num { text-align: right; white-space: nowrap; }
+table.summary td.text { min-width: 12rem; }
 .verdict { font-weight: 700; padding: 0 0.3rem; border-radius: 3px; }
 .verdict.yes { color: #fff; background: #0072B2; }
 .verdict.no { color: #fff; background: #D55E00; }
@@ -415,8 +416,10 @@ def _findings_table(findings: list[tuple[str, Finding | Outcome]], from_summary:
         else:  # words of the success criterion, or a count
             cls = {True: "yes", False: "no", None: "part"}[f.good]
             verdict = f"<span class='verdict {cls}'>{html.escape(f.verdict)}</span>"
+        ours = "num" if isinstance(f, Finding) else "text"  # a number, or words with them
         rows.append(f"<tr><td><a href='{href}'>{html.escape(f.question)}</a></td>"
-                    f"<td>{html.escape(f.paper)}</td><td class='num'>{html.escape(f.ours)}</td>"
+                    f"<td>{html.escape(f.paper)}</td>"
+                    f"<td class='{ours}'>{html.escape(f.ours)}</td>"
                     f"<td>{verdict}</td><td>{html.escape(f.why)}</td></tr>")
     return ("<div class='table-wrap'><table class='summary'><thead><tr><th>question</th>"
             "<th>the paper</th><th>auvctl</th><th>verdict</th><th>why</th></tr></thead>"
@@ -521,9 +524,12 @@ def write_index(outcome: ReportOutcome, quick: bool) -> Path:
     rows = findings + [(r.key, o) for r in ordered for o in r.outcomes]
     if rows:
         n_yes = sum(f.reproduced for _, f in findings)
-        parts.append(f"<p>{n_yes} of {len(findings)} numbered claims of the paper reproduced"
-                     + (", then the strategies judged by the success criterion below"
-                        if len(rows) > len(findings) else "")
+        said = [f"{n_yes} of {len(findings)} numbered claims of the paper reproduced"
+                if findings else "",
+                "the strategies judged by the success criterion below"
+                if len(rows) > len(findings) else ""]
+        text = "; then ".join(p for p in said if p)
+        parts.append("<p>" + text[0].upper() + text[1:]
                      + ". Each number is read from its study's table when the report runs; "
                        "each question links to its evidence.</p>")
         parts.append(_findings_table(rows, True))

@@ -237,9 +237,9 @@ def test_summary_outcomes_are_the_study_tables_words(report):
         rows = _csv_rows(report, "fault_map", t.link.replace("_heatmap", "_table"))
         cols = t.table.columns
         for line in t.table.rows:
-            mine = [r["outcome"] for r in rows if r["strategy"] == line[1]]
-            assert line[-1] == len(mine) == sum(line[2:-1])
-            for col, n in zip(cols[2:-1], line[2:-1], strict=True):
+            mine = [r["outcome"] for r in rows if r["strategy"] == line[0]]
+            assert line[-1] == len(mine) == sum(line[1:-1])
+            for col, n in zip(cols[1:-1], line[1:-1], strict=True):
                 assert n == sum(outcome_words(x) + " [count]" == col for x in mine)
         assert t.title in page
     (sw,) = results["case2_sweep"].outcomes

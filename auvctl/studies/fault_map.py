@@ -69,7 +69,7 @@ def map_table(rows: list[dict], strategies: list[str], caption: str) -> Table:
     return table
 
 
-def outcome_tally(table: Table, vehicle: str) -> Table:
+def outcome_tally(table: Table) -> Table:
     """How many fault sets end in each outcome, per strategy, counted from the ``outcome``
     column of a :func:`map_table`.
 
@@ -82,9 +82,6 @@ def outcome_tally(table: Table, vehicle: str) -> Table:
     ----------
     table : Table
         The map table.
-    vehicle : str
-        The vehicle's name, for the first column.
-
     Returns
     -------
     Table
@@ -94,11 +91,11 @@ def outcome_tally(table: Table, vehicle: str) -> Table:
     outcomes = [o for o in OUTCOMES if o != "error" or "error" in found]
     outcomes += [o for o in dict.fromkeys(found) if o not in outcomes]
     strategies = list(dict.fromkeys(r[i_s] for r in table.rows))
-    counts = Table(["vehicle", "strategy", *(f"{outcome_words(o)} [count]" for o in outcomes),
+    counts = Table(["strategy", *(f"{outcome_words(o)} [count]" for o in outcomes),
                     "fault sets [count]"])
     for s in strategies:
         mine = [r[i_o] for r in table.rows if r[i_s] == s]
-        counts.add_row([vehicle, s, *(mine.count(o) for o in outcomes), len(mine)])
+        counts.add_row([s, *(mine.count(o) for o in outcomes), len(mine)])
     return counts
 
 
@@ -220,7 +217,7 @@ def run(out: Path, quick: bool = False,
         result.tables.append(TableOut(f"{name}_table", table))
         result.tallies.append(Tally(
             f"Fault-tolerance map, {vehicle}: outcomes of the {n_sets} fault set"
-            f"{'s' * (n_sets != 1)} per strategy", outcome_tally(table, vehicle),
+            f"{'s' * (n_sets != 1)} per strategy", outcome_tally(table),
             f"{name}_heatmap"))
         failed = [r for r in rows if r["status"] != "ok"]
         if failed:
