@@ -178,11 +178,16 @@ def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
             im = ax.imshow(shown, aspect="auto", cmap="viridis", vmin=-4, vmax=1)
             ax.set_title(label + "\n(colour: log scale, 1e-4 to 10)", fontsize=8)
             for (i, j), v in np.ndenumerate(data):
-                text = "--" if np.isnan(v) else (f"{v:.2g}" if v >= 1e-3 else "<1e-3")
+                if (sets[i], strategies[j]) not in index:
+                    text = "not run"  # the campaign does not fly this strategy
+                else:
+                    # Below 0.01 (m or rad) every threshold of the criterion is met: the
+                    # digits would only crowd the cell.
+                    text = "--" if np.isnan(v) else (f"{v:.2g}" if v >= 0.01 else "<0.01")
                 if uncontrolled[i, j]:
                     text = "n.c."
                 ax.text(j, i, text, ha="center", va="center", fontsize=8,
-                        color="k" if shown[i, j] > -1.0 else "w")  # on viridis' light end
+                        color="w" if shown[i, j] <= -1.0 else "k")  # black on light cells, blank
         # One colour scale for the three metric panels (same map and limits).
         bar = fig.colorbar(im, ax=axes[2], fraction=0.08, pad=0.03)
         bar.set_ticks(range(-4, 2), labels=["1e-4", "1e-3", "0.01", "0.1", "1", "10"])
@@ -201,6 +206,7 @@ def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
                           fontsize=8)
         for (i, j), v in np.ndenumerate(code):
             if np.isnan(v):
+                axes[3].text(j, i, "not run", ha="center", va="center", fontsize=8)
                 continue
             k = labels[int(v)]
             axes[3].text(j, i, _SHORT.get(k, k), ha="center", va="center", fontsize=8,
@@ -284,18 +290,17 @@ def sweep_grid_plot(axes: Sequence[Sequence[str]], ratios: Mapping[tuple[str, st
                 ax.set_xticklabels([value(y) for y in yws], fontsize=8)
                 if a == len(refs) - 1:
                     ax.set_xlabel("allocation weight of the yaw residual [-]", fontsize=8)
-                if b == 0:
-                    ax.set_ylabel("v_max [m/s], w_max [rad/s]", fontsize=8)
                 ax.set_yticks(range(len(rows)))
                 ax.set_yticklabels([f"{value(v)}, {value(w)}" for v, w in rows], fontsize=8)
                 ax.grid(False)
         if im is not None:
             cb = fig.colorbar(im, ax=grid, shrink=0.6)
-            cb.set_label("max |error| / axis range, worst of x, y, z, heading [-] "
-                         "(log scale; <= 1: inside)")
+            cb.set_label("max |error| / axis range [-]\nworst of x, y, z, heading "
+                         "(log scale; <= 1: inside)", fontsize=9)
             ticks = [t for t in (-2, -1, 0, 1, 2, 3) if lo <= t <= hi]
             cb.set_ticks(ticks)
             cb.set_ticklabels([f"{10.0**t:g}" for t in ticks])
+        fig.supylabel("v_max [m/s], w_max [rad/s]", fontsize=9)
         if title:
             fig.suptitle(title, fontsize=10)
     return fig

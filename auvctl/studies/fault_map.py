@@ -198,7 +198,7 @@ def run(out: Path, quick: bool = False,
         vehicle = "paper's AUV" if name.endswith("paper") else "BlueROV2 Heavy"
         n_sets = len({r["fault_set"] for r in rows})
         fig = fault_map_plot(rows, strategies, title=f"{vehicle}: {n_sets} set"
-                             f"{'s' * (n_sets != 1)} of failed thrusters x "
+                             f"{'s' * (n_sets != 1)} of failed thrusters × "
                              f"{len(strategies)} strategies")
         save_figure(fig, out / f"{name}_heatmap")
         counts = {s: {o: sum(row_outcome(r) == o for r in rows if r["strategy"] == s)
