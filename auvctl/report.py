@@ -35,6 +35,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+import numpy as np
+
 from ._files import (
     FolderLock,
     discard_scratch,
@@ -45,8 +47,9 @@ from ._files import (
 )
 from ._version import __version__
 from .studies import STUDIES, Finding, Outcome, StudyResult, TableOut, Tally, load_study
+from .tables import Table
 
-__all__ = ["ReportOutcome", "build_report", "write_index", "column_label"]
+__all__ = ["ReportOutcome", "build_report", "write_index", "column_label", "table_labels"]
 
 _CSS = """
 body { font-family: system-ui, sans-serif; max-width: 70rem; margin: 2rem auto;
@@ -240,7 +243,34 @@ _LABELS = {
     "closed_loop_stable": "closed loop stable",
     "dof": "DOF",
     "actuated_dofs": "actuated DOFs",
+    "d_ii": "d_ii: linear damping [N s/m, N m s/rad]",
+    "tau0": "τ0: demand at the operating point [N, N m]",
+    "n_marginal_poles": "marginal poles [count]",
+    "max_rel_mismatch": "max relative mismatch [-]",
+    "pm_continuous_deg": "phase margin, continuous [deg]",
+    # Columns that are labels already but lack their unit.
+    "us per call": "time per call [µs]",
+    "median us per call": "median time per call [µs]",
+    "95th pct us per call": "95th percentile time per call [µs]",
+    "runs": "runs [count]",
+    "detected": "detected [count]",
+    "missed": "missed [count]",
+    "isolated": "isolated [count]",
+    "false alarms": "false alarms [count]",
+    "demands": "demands [count]",
+    "fallbacks": "fallbacks [count]",
+    "threshold scale": "threshold scale [-]",
+    "ours / paper bound": "ours / paper bound [-]",
+    "ours max |error|": "ours max |error| [m or rad]",
+    "max |z| closed loop": "max |z| closed loop [-]",
+    "max |z| design": "max |z| design [-]",
+    "max |z| with lag": "max |z| with lag [-]",
+    "in": "in channel",
 }
+
+#: Margins of a sampled loop named for JSON (``pm_zoh_0.1s_deg``): the kind, the period,
+#: the unit.
+_ZOH_MARGIN = re.compile(r"(pm|gm)_zoh_([0-9.]+)s_(deg|dB)")
 
 #: Unit suffixes of identifier column names, longest first, and how a label writes them.
 _UNIT_SUFFIXES = (
@@ -278,6 +308,10 @@ def column_label(name: str) -> str:
     """
     if name in _LABELS:
         return _LABELS[name]
+    zoh = _ZOH_MARGIN.fullmatch(name)
+    if zoh:
+        kind = "phase margin" if zoh.group(1) == "pm" else "gain margin"
+        return f"{kind}, ZOH {zoh.group(2)} s [{zoh.group(3)}]"
     if not re.fullmatch(r"[A-Za-z][A-Za-z0-9]*(_[A-Za-z0-9]+)+|zeta", name):
         return name  # a label already (or a one-word name: "mode", "rank")
     unit = "-" if name in _DIMENSIONLESS else ""
@@ -434,8 +468,43 @@ def _tally_html(key: str, t: Tally, from_summary: bool) -> str:
             f"<div class='table-wrap'>{_breakable_headers(table.to_html())}</div>")
 
 
+#: Labels of columns whose unit depends on the table (one name, two meanings).
+_TABLE_LABELS = {
+    ("vehicle_small_signal", "step"): "step [N or N m]",
+    ("loop_small_signal", "step"): "step [m or rad]",
+}
+
+
+def table_labels(stem: str, table: Table) -> list[str]:
+    """The labels of ``table``'s columns as the report shows them: :func:`column_label`
+    of each, the table's own where a name means different things in different tables, and
+    ``[count]`` after a label without a unit whose cells are all whole numbers (how many
+    runs, detections, failures).
+
+    Parameters
+    ----------
+    stem : str
+        The table's stem (its file name).
+    table : Table
+
+    Returns
+    -------
+    list of str
+    """
+    labels = []
+    for k, c in enumerate(table.columns):
+        label = _TABLE_LABELS.get((stem, c)) or column_label(c)
+        cells = [r[k] for r in table.rows if r[k] is not None]
+        if (cells and "[" not in label and label not in ("rank", "DOF")
+                and all(isinstance(v, int | np.integer) and not isinstance(v, bool | np.bool_)
+                        for v in cells)):
+            label += " [count]"
+        labels.append(label)
+    return labels
+
+
 def _table_html(t: TableOut) -> str:
-    table = replace(t.table, columns=[column_label(c) for c in t.table.columns])
+    table = replace(t.table, columns=table_labels(t.stem, t.table))
     # Text wraps at spaces, numbers never break; a table of many columns is set smaller so
     # it fits a page, and only scrolls on its own on a narrow screen.
     wide = " wide" if len(table.columns) > _WIDE_TABLE_COLUMNS else ""

@@ -281,9 +281,25 @@ def test_table_headers_are_labels_with_units(report):
 
     for path in _pages(report):
         heads = re.findall(r"<th[^>]*>(.*?)</th>", path.read_text(), re.S)
-        raw = [h for h in heads
-               if re.fullmatch(r"[A-Za-z0-9]+(_[A-Za-z0-9]+)+", h.replace("<wbr>", ""))]
+        heads = [re.sub(r"<[^>]+>", "", h).strip() for h in heads]
+        raw = [h for h in heads if re.fullmatch(r"[A-Za-z0-9.]+(_[A-Za-z0-9.]+)+", h)]
         assert raw == [], (path, raw)
+        # A column of numbers says its unit ([-] if none, [count] for a count).
+        # (The verdict and comparison tables hold numbers of many units, each with its
+        # unit in the cell.)
+        cells = re.findall(r"<table(?! class=.(?:summary|comparisons))[^>]*>.*?</table>",
+                           path.read_text(), re.S)
+        for table in cells:
+            names = [re.sub(r"<[^>]+>", "", h).strip()
+                     for h in re.findall(r"<th[^>]*>(.*?)</th>", table, re.S)]
+            body = re.findall(r"<tr>(.*?)</tr>", table.split("</thead>")[-1], re.S)
+            values = [re.findall(r"<td[^>]*>(.*?)</td>", row, re.S) for row in body]
+            for k, name in enumerate(names):
+                column = [v[k] for v in values if len(v) == len(names)]
+                numeric = column and all(re.fullmatch(r"-?[0-9][0-9.e+-]*|—|inf", c)
+                                         for c in column) and set(column) != {"—"}
+                if numeric and not re.search(r"\[[^]]+\]", name) and name != "rank":
+                    raise AssertionError((path.name, path.parent.name, name, column[:3]))
 
 
 def test_each_study_wrote_what_it_lists(report):
@@ -559,6 +575,9 @@ def test_summary_page_comes_first_and_each_study_page_leads_back(tmp_path):
     ("zeta", "ζ [-]"),
     ("w_gc_rad_s", "ω_gc [rad/s]"),
     ("dT_dV_N_per_V", "dT/dV [N/V]"),
+    ("pm_zoh_0.1s_deg", "phase margin, ZOH 0.1 s [deg]"),
+    ("gm_zoh_0.05s_dB", "gain margin, ZOH 0.05 s [dB]"),
+    ("us per call", "time per call [µs]"),               # a label without its unit
 ])
 def test_column_labels(name, label):
     from auvctl.report import column_label

@@ -158,7 +158,7 @@ def run(out: Path, quick: bool = False,
         "reconfiguration (the failed thruster is allocated, and gives nothing, until "
         "then). On the paper's slow mission the delay costs centimetres: whether a double "
         "fault is survived depends on which axis it takes, not on when it is known."))
-    t2 = Table(["failed thrusters", "detection delay [s]", "runs", "success rate [-]",
+    t2 = Table(["failed thrusters [count]", "detection delay [s]", "runs", "success rate [-]",
                 "max error after fault, max [m]"],
                caption="Detection-delay campaign, per number of failed thrusters.")
     for nf in sorted({r["n_faults"] for r in r2.rows}):
