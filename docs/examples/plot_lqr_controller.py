@@ -130,15 +130,17 @@ summary("LQR, T4 failed", lqr)
 # %%
 # The position errors over time; the dashed line marks the fault.
 fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 6), layout="constrained")
-for res, label in ((paper, "paper law (Eqs. 19-20)"), (lqr, "LQR (this example)")):
+for res, label, ls in ((paper, "paper law (Eqs. 19-20)", "-"), (lqr, "LQR (this example)", "--")):
     err = res.error()
     for j, ax in enumerate(axes):
-        ax.plot(res.t, err[:, j], label=label)
+        ax.plot(res.t, err[:, j], ls=ls, label=label)
 for ax, axis in zip(axes, "xyz", strict=True):
     ax.set_ylabel(f"e_{axis} [m]")
     for f in paper.faults:
-        ax.axvline(f.time, color="0.5", ls="--", lw=0.8)
-axes[0].legend(loc="upper right", fontsize=8)
+        ax.axvline(f.time, color="0.5", ls=":", lw=0.8, label=f"{f.thruster} fails")
+# One legend under the panels, clear of the curves.
+fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=3,
+           fontsize=8, frameon=False)
 axes[-1].set_xlabel("t [s]")
 fig.suptitle("Case 2 path, T4 fails at 100 s: position error")
 
