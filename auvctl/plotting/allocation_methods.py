@@ -125,7 +125,7 @@ def cost_accuracy_plot(comparisons: dict[str, MethodComparison], fig: Figure | N
                                 ha="left", va="center", annotation_clip=False,
                                 arrowprops={"arrowstyle": "-", "lw": 0.5, "color": "0.55",
                                             "shrinkA": 1, "shrinkB": 3})
-            ax.set_xlabel("time per call [us] (log scale)")
+            ax.set_xlabel("time per call [µs] (log scale)")
             ax.set_ylabel("demands met exactly [% of attainable set]")
             ax.set_ylim(-5, 112 + 6 * n_top)
             ax.set_yticks(range(0, 101, 20))

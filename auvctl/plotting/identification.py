@@ -71,7 +71,7 @@ def bench_fit_plot(data: Sequence[BenchData], models: ThrusterModel | Sequence[T
                 bottom.plot(d.pwm_us, error, "-", color=color, lw=1.0)
                 top.set_ylabel(label)
                 bottom.set_ylabel(err_label)
-                bottom.set_xlabel("command [us]")
+                bottom.set_xlabel("command [µs]")
                 bottom.axhline(0.0, color="0.4", lw=0.7)
         axes[0, 0].legend(fontsize=8, ncols=2, loc="upper left")
         axes[0, 2].axhline(RPM_FLOOR, color="0.5", lw=0.7, ls=":")
