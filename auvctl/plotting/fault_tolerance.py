@@ -9,11 +9,16 @@ import numpy as np
 
 from ..envelopes import PaperEnvelope
 from ..simulation.result import SimulationResult
-from ..success import OUTCOMES, row_outcome
+from ..success import CROSS_TRACK_M, OUTCOMES, row_outcome
 from ._style import THRUSTER_COLORS, style
 
 __all__ = ["heading_profile_plot", "sweep_tradeoff_plot", "sweep_grid_plot",
            "fault_map_plot"]
+
+
+#: The heading band of the fault-aware strategy's robustness check [rad]
+#: (auvctl.studies.fault_tolerance: "settled within 0.08 rad").
+_SETTLED_BAND_RAD = 0.08
 
 
 def heading_profile_plot(runs: Mapping[str, SimulationResult], fault_time: float | None = None,
@@ -45,13 +50,20 @@ def heading_profile_plot(runs: Mapping[str, SimulationResult], fault_time: float
             ax3.plot(r.t, r.cross_track_error(), color=color, label=label)
         for ax in (ax1, ax2, ax3):
             if fault_time is not None:
-                ax.axvline(fault_time, color="0.5", lw=0.8, ls=":")
+                ax.axvline(fault_time, color="0.5", lw=0.8, ls=":",
+                           label=f"under-actuated from {fault_time:g} s")
         ax1.set_ylabel("heading [rad]")
-        ax1.legend(fontsize=7, ncol=2)
+        ax1.legend(fontsize=7, ncol=2, loc="upper left")
         ax2.set_ylabel("heading - command [rad]")
-        ax2.axhspan(-0.08, 0.08, color="#009E73", alpha=0.12, lw=0)
+        ax2.axhspan(-_SETTLED_BAND_RAD, _SETTLED_BAND_RAD, color="#009E73", alpha=0.12, lw=0,
+                    label=f"±{_SETTLED_BAND_RAD:g} rad (target once settled)")
+        ax2.legend(*[h[-1:] for h in ax2.get_legend_handles_labels()], fontsize=7,
+                   loc="lower right")
         ax3.set_ylabel("cross-track [m]")
-        ax3.axhline(0.1, color="#D55E00", lw=0.8, ls="--")
+        ax3.axhline(CROSS_TRACK_M, color="#D55E00", lw=0.8, ls="--",
+                    label=f"{CROSS_TRACK_M:g} m (the path criterion)")
+        ax3.legend(*[h[-1:] for h in ax3.get_legend_handles_labels()], fontsize=7,
+                   loc="upper left")
         ax3.set_xlabel("time [s]")
         fig.align_ylabels()
     return fig
