@@ -392,6 +392,21 @@ def table_text(tables: list[TableOut], stem: str, row: tuple[str, ...] | str,
     """The text in one cell of a study's table (as :func:`table_cell`, for a word such as
     an outcome).
 
+    Parameters
+    ----------
+    tables : list of TableOut
+        A study's tables.
+    stem : str
+        The table's stem.
+    row : tuple of str, or str
+        The row's leading cells as the table prints them.
+    column : str
+        The column's name.
+
+    Returns
+    -------
+    str
+
     Raises
     ------
     InputError
