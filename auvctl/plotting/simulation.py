@@ -306,7 +306,8 @@ def error_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.F
         for ax in axes[2]:
             ax.set_xlabel("time t [s]")
         if result.faults:
-            axes[0, 0].legend(loc="upper left", fontsize=8)
+            axes[0, 0].legend(loc="upper left", fontsize=8, frameon=True, facecolor="white",
+                              edgecolor="none", framealpha=0.9)  # over the fault lines
         fig.suptitle("Tracking error per degree of freedom: " + _title(result), fontsize=10)
     return fig
 
