@@ -215,9 +215,14 @@ def run(out: Path, quick: bool = False,
         table = map_table(rows, strategies, f"{vehicle}: per fault set and strategy")
         table.save(out / f"{name}_table")
         result.tables.append(TableOut(f"{name}_table", table))
+        bounds = camp.runs[0].success if len(camp) else {}
+        path = (f" (path: cross-track <= {bounds['max_cross_track']:g} m, final error <= "
+                f"{bounds['final_error']:g} m)"
+                if bounds.get("max_cross_track") is not None and "final_error" in bounds
+                else "")
         result.tallies.append(Tally(
             f"Fault-tolerance map, {vehicle}: outcomes of the {n_sets} fault set"
-            f"{'s' * (n_sets != 1)} per strategy", outcome_tally(table),
+            f"{'s' * (n_sets != 1)} per strategy{path}", outcome_tally(table),
             f"{name}_heatmap"))
         failed = [r for r in rows if r["status"] != "ok"]
         if failed:
