@@ -102,3 +102,9 @@ def test_tiny_grid_study(tmp_path):
     assert "Error from the path: 1 of 2 inside (waypoint steps" in res.intro
     assert "before T1 fails at 200 s" in res.intro
     assert (tmp_path / "case2_sweep_grid.png").exists()
+    # The summary's row counts the table's "inside" columns (the same two runs).
+    (o,) = res.outcomes
+    assert o.ours == "0 of 2 with the error from the point, 1 of 2 from the path"
+    assert o.verdict == "reached by 1 of 2 settings" and o.good
+    assert "from the path: waypoint steps, v_max 0.1, w_max 0.05, yaw weight 1" in o.why
+    assert o.table == "case2_sweep" and o.figure == "case2_sweep_grid"
