@@ -653,3 +653,23 @@ def test_error_figure_shows_round_off_as_such():
     assert y_axis.get_ylim() == (-1e-9, 1e-9)
     assert "(round-off)" in " ".join(t.get_text() for t in y_axis.texts)
     plt.close(fig)
+
+
+def test_map_tally_counts_every_outcome_including_new_ones():
+    # Counted from the table's outcome column: one column per outcome of the criterion in
+    # its order ("error" only where a run stopped with one), then any outcome the table has
+    # that the criterion's list does not (a vocabulary added later), so no run is lost.
+    from auvctl.studies import outcome_words
+    from auvctl.studies.fault_map import outcome_tally
+    from auvctl.success import OUTCOMES
+    from auvctl.tables import Table
+
+    t = Table(["fault set", "strategy", "outcome"], rows=[
+        ["T1", "a", "pass"], ["T1+T2", "a", "fail: path"], ["T1+T4", "a", "not applicable"],
+        ["T1", "b", "heading not controlled"], ["T1+T2", "b", "fail: path"],
+        ["T1+T4", "b", "fail: path"]])
+    tally = outcome_tally(t)
+    shown = [o for o in OUTCOMES if o != "error"] + ["not applicable"]
+    assert tally.columns == ["strategy", *(f"{outcome_words(o)} [count]" for o in shown),
+                             "fault sets [count]"]
+    assert tally.rows == [["a", 1, 0, 0, 1, 1, 3], ["b", 0, 1, 0, 2, 0, 3]]
