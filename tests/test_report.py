@@ -236,11 +236,15 @@ def test_summary_outcomes_are_the_study_tables_words(report):
     for t in fm.tallies:
         rows = _csv_rows(report, "fault_map", t.link.replace("_heatmap", "_table"))
         cols = t.table.columns
+        n_sets = len({r["fault set"] for r in rows})
         for line in t.table.rows:
             mine = [r["outcome"] for r in rows if r["strategy"] == line[0]]
-            assert line[-1] == len(mine) == sum(line[1:-1])
+            assert line[-1] == n_sets == sum(line[1:-1])
             for col, n in zip(cols[1:-1], line[1:-1], strict=True):
-                assert n == sum(outcome_words(x) + " [count]" == col for x in mine)
+                if col == "not run [count]":
+                    assert n == n_sets - len(mine)
+                else:
+                    assert n == sum(outcome_words(x) + " [count]" == col for x in mine)
         assert t.title in page
     (sw,) = results["case2_sweep"].outcomes
     rows = _csv_rows(report, "case2_sweep", "case2_sweep")
@@ -673,3 +677,7 @@ def test_map_tally_counts_every_outcome_including_new_ones():
     assert tally.columns == ["strategy", *(f"{outcome_words(o)} [count]" for o in shown),
                              "fault sets [count]"]
     assert tally.rows == [["a", 1, 0, 0, 1, 1, 3], ["b", 0, 1, 0, 2, 0, 3]]
+    # A strategy the campaign does not fly: every fault set "not run", a count apart.
+    tally = outcome_tally(t, ["a", "b", "c"])
+    assert tally.columns[-2:] == ["not run [count]", "fault sets [count]"]
+    assert tally.rows[2] == ["c", 0, 0, 0, 0, 0, 3, 3] and tally.rows[0][-2] == 0

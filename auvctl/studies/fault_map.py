@@ -69,33 +69,43 @@ def map_table(rows: list[dict], strategies: list[str], caption: str) -> Table:
     return table
 
 
-def outcome_tally(table: Table) -> Table:
+def outcome_tally(table: Table, strategies: list[str] | None = None) -> Table:
     """How many fault sets end in each outcome, per strategy, counted from the ``outcome``
     column of a :func:`map_table`.
 
     One column per outcome of :data:`auvctl.success.OUTCOMES` in its order (an outcome the
     criterion adds gets its column), the ``error`` column only where a run stopped with
     one, and any outcome found in the table but not in that list after them, so no run
-    goes uncounted.
+    goes uncounted; then, apart, ``not run``: fault sets in which the campaign did not fly
+    the strategy (shown only where there are some).
 
     Parameters
     ----------
     table : Table
         The map table.
+    strategies : list of str, optional
+        The strategies to count, in order (default: those of the table); one the table
+        does not have counts every fault set as not run.
+
     Returns
     -------
     Table
     """
-    i_s, i_o = table.columns.index("strategy"), table.columns.index("outcome")
+    i_f, i_s = table.columns.index("fault set"), table.columns.index("strategy")
+    i_o = table.columns.index("outcome")
     found = [r[i_o] for r in table.rows]
     outcomes = [o for o in OUTCOMES if o != "error" or "error" in found]
     outcomes += [o for o in dict.fromkeys(found) if o not in outcomes]
-    strategies = list(dict.fromkeys(r[i_s] for r in table.rows))
+    if strategies is None:
+        strategies = list(dict.fromkeys(r[i_s] for r in table.rows))
+    n_sets = len({r[i_f] for r in table.rows})
+    mine = {s: [r[i_o] for r in table.rows if r[i_s] == s] for s in strategies}
+    missing = any(len(m) < n_sets for m in mine.values())
     counts = Table(["strategy", *(f"{outcome_words(o)} [count]" for o in outcomes),
-                    "fault sets [count]"])
+                    *(["not run [count]"] if missing else []), "fault sets [count]"])
     for s in strategies:
-        mine = [r[i_o] for r in table.rows if r[i_s] == s]
-        counts.add_row([s, *(mine.count(o) for o in outcomes), len(mine)])
+        counts.add_row([s, *(mine[s].count(o) for o in outcomes),
+                        *([n_sets - len(mine[s])] if missing else []), n_sets])
     return counts
 
 
@@ -222,7 +232,7 @@ def run(out: Path, quick: bool = False,
                 else "")
         result.tallies.append(Tally(
             f"Fault-tolerance map, {vehicle}: outcomes of the {n_sets} fault set"
-            f"{'s' * (n_sets != 1)} per strategy{path}", outcome_tally(table),
+            f"{'s' * (n_sets != 1)} per strategy{path}", outcome_tally(table, strategies),
             f"{name}_heatmap"))
         failed = [r for r in rows if r["status"] != "ok"]
         if failed:
