@@ -211,17 +211,12 @@ def run(out: Path, quick: bool = False,
                              f"{'s' * (n_sets != 1)} of failed thrusters × "
                              f"{len(strategies)} strategies")
         save_figure(fig, out / f"{name}_heatmap")
-        counts = {s: {o: sum(row_outcome(r) == o for r in rows if r["strategy"] == s)
-                      for o in OUTCOMES} for s in strategies}
         result.figures.append(FigureOut(
             f"{name}_heatmap", f"{vehicle}, {n_sets} fault sets: max cross-track, final error "
             "and max heading deviation from the strategy's own command from 60 s after the "
-            "fault (log scale; n.c.: the heading is not controlled, offset test), and the "
-            "outcome. Per strategy (pass / heading not controlled / heading lost / path "
-            "lost): " + "; ".join(
-                f"{s} {counts[s]['pass']}/{counts[s]['heading not controlled']}/"
-                f"{counts[s]['fail: heading']}/{counts[s]['fail: path']}"
-                for s in strategies) + f" of {n_sets}."))
+            "fault (colour: log scale; n.c.: the heading is not controlled, offset test; "
+            "'not run': the campaign does not fly that strategy), and the outcome. The "
+            "summary counts the outcomes per strategy."))
         table = map_table(rows, strategies, f"{vehicle}: per fault set and strategy")
         table.save(out / f"{name}_table")
         result.tables.append(TableOut(f"{name}_table", table))
