@@ -87,7 +87,8 @@ def save_figure(fig: plt.Figure | plt.Axes, path_stem: str | Path,
     for fmt in formats:
         path = Path(f"{path_stem}.{fmt}")
         with atomic_path(path) as tmp:
-            fig.savefig(tmp, format=fmt, dpi=DPI if dpi is None else dpi)
+            # Cropped to what is drawn whether or not the style is active when saving.
+            fig.savefig(tmp, format=fmt, dpi=DPI if dpi is None else dpi, bbox_inches="tight")
         paths.append(path)
     plt.close(fig)
     return paths

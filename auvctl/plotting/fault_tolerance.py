@@ -39,7 +39,7 @@ def heading_profile_plot(runs: Mapping[str, SimulationResult], fault_time: float
     """
     with style():
         if fig is None:
-            fig = plt.figure(figsize=(8.0, 6.2))
+            fig = plt.figure(figsize=(8.0, 6.2), layout="constrained")
         ax1, ax2, ax3 = fig.subplots(3, 1, sharex=True)
         for i, (label, r) in enumerate(runs.items()):
             color = THRUSTER_COLORS[i % len(THRUSTER_COLORS)]
