@@ -598,11 +598,14 @@ def test_saved_figures_are_200_dpi(tmp_path):
     with style():
         fig = plt.figure(figsize=(2.0, 1.0))
         fig.add_axes((0, 0, 1, 1)).set_axis_off()
-    # bbox "tight" around an empty axes set off: the whole 2 x 1 in canvas, 400 x 200 px.
+    # Cropped to what is drawn: an empty axes set off draws nothing, so the PNG is at most
+    # the 2 x 1 in canvas (400 x 200 px) and the margin of PAD_IN on each side.
+    from auvctl.plotting._style import PAD_IN
+
     save_figure(fig, tmp_path / "f", dpi=None)
     with Image.open(tmp_path / "f.png") as im:
         assert im.info["dpi"] == pytest.approx((200, 200), abs=0.01)
-        assert im.size[0] <= 400
+        assert im.size[0] <= 400 + 2 * PAD_IN * 200
 
 
 def test_log_axis_tick_labels_are_drawn_as_mathtext(tmp_path):

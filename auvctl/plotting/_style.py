@@ -11,11 +11,14 @@ from cycler import cycler
 
 from .._files import atomic_path
 
-__all__ = ["style", "STYLE", "OKABE_ITO", "THRUSTER_COLORS", "SEQUENTIAL", "DPI",
+__all__ = ["style", "STYLE", "OKABE_ITO", "THRUSTER_COLORS", "SEQUENTIAL", "DPI", "PAD_IN",
            "save_figure", "plain_log_ticks"]
 
 #: Resolution of every saved raster figure [dots per inch]: sharp at page scale and zoomed.
 DPI = 200
+
+#: Margin around what a saved figure draws [in] (10 px at :data:`DPI`).
+PAD_IN = 0.05
 
 #: Okabe & Ito's colour-blind-safe palette (Okabe & Ito 2008, "Color Universal Design"),
 #: by name. Yellow is light on white: only for fills and markers with an edge.
@@ -88,7 +91,8 @@ def save_figure(fig: plt.Figure | plt.Axes, path_stem: str | Path,
         path = Path(f"{path_stem}.{fmt}")
         with atomic_path(path) as tmp:
             # Cropped to what is drawn whether or not the style is active when saving.
-            fig.savefig(tmp, format=fmt, dpi=DPI if dpi is None else dpi, bbox_inches="tight")
+            fig.savefig(tmp, format=fmt, dpi=DPI if dpi is None else dpi, bbox_inches="tight",
+                        pad_inches=PAD_IN)
         paths.append(path)
     plt.close(fig)
     return paths
