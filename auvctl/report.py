@@ -35,6 +35,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+import numpy as np
+
 from ._files import (
     FolderLock,
     discard_scratch,
@@ -44,9 +46,10 @@ from ._files import (
     write_text,
 )
 from ._version import __version__
-from .studies import STUDIES, Finding, StudyResult, TableOut, load_study
+from .studies import STUDIES, Finding, Outcome, StudyResult, TableOut, Tally, load_study
+from .tables import Table
 
-__all__ = ["ReportOutcome", "build_report", "write_index", "column_label"]
+__all__ = ["ReportOutcome", "build_report", "write_index", "column_label", "table_labels"]
 
 _CSS = """
 body { font-family: system-ui, sans-serif; max-width: 70rem; margin: 2rem auto;
@@ -77,9 +80,12 @@ nav.top a.here { font-weight: 700; color: #222; text-decoration: none; }
 table.summary { width: 100%; font-size: 0.92rem; }
 table.summary td, table.summary th { text-align: left; }
 table.summary td.num { text-align: right; white-space: nowrap; }
-.verdict { font-weight: 700; white-space: nowrap; padding: 0 0.3rem; border-radius: 3px; }
+table.summary td.text { min-width: 12rem; }
+.verdict { font-weight: 700; padding: 0 0.3rem; border-radius: 3px; }
 .verdict.yes { color: #fff; background: #0072B2; }
 .verdict.no { color: #fff; background: #D55E00; }
+.verdict.part { color: #222; background: #F0E442; }
+h3 { font-size: 1.05rem; margin: 1.5rem 0 0.3rem; }
 .criterion { border-left: 4px solid #0072B2; padding: 0.3rem 0.8rem; background: #f4f8fb; }
 """
 
@@ -237,7 +243,34 @@ _LABELS = {
     "closed_loop_stable": "closed loop stable",
     "dof": "DOF",
     "actuated_dofs": "actuated DOFs",
+    "d_ii": "d_ii: linear damping [N s/m, N m s/rad]",
+    "tau0": "τ0: demand at the operating point [N, N m]",
+    "n_marginal_poles": "marginal poles [count]",
+    "max_rel_mismatch": "max relative mismatch [-]",
+    "pm_continuous_deg": "phase margin, continuous [deg]",
+    # Columns that are labels already but lack their unit.
+    "us per call": "time per call [µs]",
+    "median us per call": "median time per call [µs]",
+    "95th pct us per call": "95th percentile time per call [µs]",
+    "runs": "runs [count]",
+    "detected": "detected [count]",
+    "missed": "missed [count]",
+    "isolated": "isolated [count]",
+    "false alarms": "false alarms [count]",
+    "demands": "demands [count]",
+    "fallbacks": "fallbacks [count]",
+    "threshold scale": "threshold scale [-]",
+    "ours / paper bound": "ours / paper bound [-]",
+    "ours max |error|": "ours max |error| [m or rad]",
+    "max |z| closed loop": "max |z| closed loop [-]",
+    "max |z| design": "max |z| design [-]",
+    "max |z| with lag": "max |z| with lag [-]",
+    "in": "in channel",
 }
+
+#: Margins of a sampled loop named for JSON (``pm_zoh_0.1s_deg``): the kind, the period,
+#: the unit.
+_ZOH_MARGIN = re.compile(r"(pm|gm)_zoh_([0-9.]+)s_(deg|dB)")
 
 #: Unit suffixes of identifier column names, longest first, and how a label writes them.
 _UNIT_SUFFIXES = (
@@ -275,6 +308,10 @@ def column_label(name: str) -> str:
     """
     if name in _LABELS:
         return _LABELS[name]
+    zoh = _ZOH_MARGIN.fullmatch(name)
+    if zoh:
+        kind = "phase margin" if zoh.group(1) == "pm" else "gain margin"
+        return f"{kind}, ZOH {zoh.group(2)} s [{zoh.group(3)}]"
     if not re.fullmatch(r"[A-Za-z][A-Za-z0-9]*(_[A-Za-z0-9]+)+|zeta", name):
         return name  # a label already (or a one-word name: "mode", "rank")
     unit = "-" if name in _DIMENSIONLESS else ""
@@ -422,24 +459,73 @@ def _nav(keys: list[str], titles: dict[str, str], here: str | None) -> str:
     return "<nav class='top' aria-label='pages'>" + "".join(items) + "</nav>"
 
 
-def _findings_table(findings: list[tuple[str, Finding]], from_summary: bool) -> str:
+def _findings_table(findings: list[tuple[str, Finding | Outcome]], from_summary: bool) -> str:
     """The verdict table: claim, our number, verdict and why, each row linked."""
     rows = []
     for key, f in findings:
         target = f"#{f.figure}" if f.figure else f"#table-{f.table}"
         href = (f"{key}/index.html" if from_summary else "") + target
-        verdict = ("<span class='verdict yes'>reproduced</span>" if f.reproduced
-                   else "<span class='verdict no'>differs</span>")
+        if isinstance(f, Finding):
+            verdict = ("<span class='verdict yes'>reproduced</span>" if f.reproduced
+                       else "<span class='verdict no'>differs</span>")
+        else:  # words of the success criterion, or a count
+            cls = {True: "yes", False: "no", None: "part"}[f.good]
+            verdict = f"<span class='verdict {cls}'>{html.escape(f.verdict)}</span>"
+        ours = "num" if isinstance(f, Finding) else "text"  # a number, or words with them
         rows.append(f"<tr><td><a href='{href}'>{html.escape(f.question)}</a></td>"
-                    f"<td>{html.escape(f.paper)}</td><td class='num'>{html.escape(f.ours)}</td>"
+                    f"<td>{html.escape(f.paper)}</td>"
+                    f"<td class='{ours}'>{html.escape(f.ours)}</td>"
                     f"<td>{verdict}</td><td>{html.escape(f.why)}</td></tr>")
     return ("<div class='table-wrap'><table class='summary'><thead><tr><th>question</th>"
             "<th>the paper</th><th>auvctl</th><th>verdict</th><th>why</th></tr></thead>"
             f"<tbody>{''.join(rows)}</tbody></table></div>")
 
 
+def _tally_html(key: str, t: Tally, from_summary: bool) -> str:
+    """A count table of the summary under its linked title."""
+    href = (f"{key}/index.html" if from_summary else "") + f"#{t.link}"
+    table = replace(t.table, columns=[column_label(c) for c in t.table.columns], caption="")
+    return (f"<h3><a href='{href}'>{html.escape(t.title)}</a></h3>"
+            f"<div class='table-wrap'>{_breakable_headers(table.to_html())}</div>")
+
+
+#: Labels of columns whose unit depends on the table (one name, two meanings).
+_TABLE_LABELS = {
+    ("vehicle_small_signal", "step"): "step [N or N m]",
+    ("loop_small_signal", "step"): "step [m or rad]",
+}
+
+
+def table_labels(stem: str, table: Table) -> list[str]:
+    """The labels of ``table``'s columns as the report shows them: :func:`column_label`
+    of each, the table's own where a name means different things in different tables, and
+    ``[count]`` after a label without a unit whose cells are all whole numbers (how many
+    runs, detections, failures).
+
+    Parameters
+    ----------
+    stem : str
+        The table's stem (its file name).
+    table : Table
+
+    Returns
+    -------
+    list of str
+    """
+    labels = []
+    for k, c in enumerate(table.columns):
+        label = _TABLE_LABELS.get((stem, c)) or column_label(c)
+        cells = [r[k] for r in table.rows if r[k] is not None]
+        if (cells and "[" not in label and label not in ("rank", "DOF")
+                and all(isinstance(v, int | np.integer) and not isinstance(v, bool | np.bool_)
+                        for v in cells)):
+            label += " [count]"
+        labels.append(label)
+    return labels
+
+
 def _table_html(t: TableOut) -> str:
-    table = replace(t.table, columns=[column_label(c) for c in t.table.columns])
+    table = replace(t.table, columns=table_labels(t.stem, t.table))
     # Text wraps at spaces, numbers never break; a table of many columns is set smaller so
     # it fits a page, and only scrolls on its own on a narrow screen.
     wide = " wide" if len(table.columns) > _WIDE_TABLE_COLUMNS else ""
@@ -455,8 +541,10 @@ def _table_html(t: TableOut) -> str:
 def _study_page(r: StudyResult, keys: list[str], titles: dict[str, str]) -> str:
     parts = [_nav(keys, titles, r.key), f"<h1>{html.escape(r.title)}</h1>",
              f"<p>{html.escape(r.intro)}</p>"]
-    if r.findings:
-        parts += ["<h2>Verdict</h2>", _findings_table([(r.key, f) for f in r.findings], False)]
+    if r.findings or r.outcomes:
+        parts += ["<h2>Verdict</h2>",
+                  _findings_table([(r.key, f) for f in [*r.findings, *r.outcomes]], False)]
+    parts.extend(_tally_html(r.key, t, False) for t in r.tallies)
     if r.comparisons:
         rows = "".join(
             f"<tr><td>{html.escape(c.quantity)}</td>"
@@ -521,14 +609,20 @@ def write_index(outcome: ReportOutcome, quick: bool) -> Path:
     ]
     # The paper's figures in its order, then the fault table, then the strategies.
     order = {key: i for i, key in enumerate(_FINDINGS_ORDER)}
-    findings = [(r.key, f) for r in sorted(outcome.results,
-                                           key=lambda r: order.get(r.key, len(order)))
-                for f in r.findings]
-    if findings:
+    ordered = sorted(outcome.results, key=lambda r: order.get(r.key, len(order)))
+    findings = [(r.key, f) for r in ordered for f in r.findings]
+    rows = findings + [(r.key, o) for r in ordered for o in r.outcomes]
+    if rows:
         n_yes = sum(f.reproduced for _, f in findings)
-        parts.append(f"<p>{n_yes} of {len(findings)} claims reproduced. Each number is read "
-                     "from its study's table; each question links to its evidence.</p>")
-        parts.append(_findings_table(findings, True))
+        said = [f"{n_yes} of {len(findings)} numbered claims of the paper reproduced"
+                if findings else "",
+                "the strategies judged by the success criterion below"
+                if len(rows) > len(findings) else ""]
+        text = "; then ".join(p for p in said if p)
+        parts.append("<p>" + text[0].upper() + text[1:]
+                     + ". Each number is read from its study's table when the report runs; "
+                       "each question links to its evidence.</p>")
+        parts.append(_findings_table(rows, True))
     else:
         parts.append("<p>No study that judges a claim of the paper ran.</p>")
     criteria = list(dict.fromkeys(r.criterion for r in outcome.results if r.criterion))
@@ -536,6 +630,7 @@ def write_index(outcome: ReportOutcome, quick: bool) -> Path:
         parts.append("<p class='criterion'><strong>Success criterion</strong> of the "
                      "fault-tolerance work: a run passes when " + html.escape(criteria[0])
                      + ".</p>")
+    parts.extend(_tally_html(r.key, t, True) for r in ordered for t in r.tallies)
     parts.append("</section>")
     parts.append("<section id='studies'><h2>Studies</h2><ul>")
     for r in outcome.results:

@@ -167,7 +167,8 @@ def test_summary_rows_are_the_study_tables_numbers(report):
 
     findings = {(r.key, f.question): f for r in report.results for f in r.findings}
     # One row per claim the summary answers (paper figures, fault table, strategies).
-    questions = " ".join(q for _, q in findings)
+    questions = " ".join([q for _, q in findings]
+                         + [o.question for r in report.results for o in r.outcomes])
     for topic in ("Fig. 5", "Fig. 9", "Fig. 12", "Fault table", "Strategies"):
         assert topic in questions, topic
     for (key, _), f in findings.items():
@@ -201,6 +202,58 @@ def test_summary_rows_are_the_study_tables_numbers(report):
     assert "Success criterion" in page
 
 
+def _csv_rows(report, key: str, stem: str) -> list[dict]:
+    import csv
+
+    with (report.index.parent / key / f"{stem}.csv").open(newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_summary_outcomes_are_the_study_tables_words(report):
+    # Every strategy row of the summary says what the criterion table says (its outcome
+    # column, read again from the CSV), in the criterion's words; the map's counts add up to
+    # its table, outcome by outcome; the sweep's counts are its "inside" columns.
+    from auvctl.studies import outcome_words
+    from auvctl.success import OUTCOMES
+
+    results = {r.key: r for r in report.results}
+    page = report.index.read_text()
+    ft = results["fault_tolerance"]
+    criterion = {r["strategy"]: r for r in _csv_rows(report, "fault_tolerance",
+                                                     "case2_criterion")}
+    assert len(ft.outcomes) == len(criterion) == 3
+    for o in ft.outcomes:
+        row = criterion[o.question.split(": ", 1)[1]]
+        assert o.verdict == outcome_words(row["outcome"])
+        assert o.good == (row["outcome"] == "pass")
+        assert f"cross-track {float(row['max cross-track [m]']):.3g} m" in o.ours
+        assert o.verdict in page and o.why.replace("'", "&#x27;") in page
+    # The words cover every outcome and never repeat (one vocabulary).
+    assert len({outcome_words(x) for x in OUTCOMES}) == len(OUTCOMES)
+    fm = results["fault_map"]
+    assert [t.link for t in fm.tallies] == ["fault-map-paper_heatmap",
+                                            "fault-map-bluerov2_heatmap"]
+    for t in fm.tallies:
+        rows = _csv_rows(report, "fault_map", t.link.replace("_heatmap", "_table"))
+        cols = t.table.columns
+        n_sets = len({r["fault set"] for r in rows})
+        for line in t.table.rows:
+            mine = [r["outcome"] for r in rows if r["strategy"] == line[0]]
+            assert line[-1] == n_sets == sum(line[1:-1])
+            for col, n in zip(cols[1:-1], line[1:-1], strict=True):
+                if col == "not run [count]":
+                    assert n == n_sets - len(mine)
+                else:
+                    assert n == sum(outcome_words(x) + " [count]" == col for x in mine)
+        assert t.title in page
+    (sw,) = results["case2_sweep"].outcomes
+    rows = _csv_rows(report, "case2_sweep", "case2_sweep")
+    k = sum(r["inside (point)"] == "yes" for r in rows)
+    j = sum(r["inside (path)"] == "yes" for r in rows)
+    assert sw.ours == f"{k} of {len(rows)} with the error from the point, {j} of {len(rows)} from the path"
+    assert sw.good == bool(k or j)
+
+
 def _num(text: str):
     try:
         return float(text)
@@ -232,9 +285,25 @@ def test_table_headers_are_labels_with_units(report):
 
     for path in _pages(report):
         heads = re.findall(r"<th[^>]*>(.*?)</th>", path.read_text(), re.S)
-        raw = [h for h in heads
-               if re.fullmatch(r"[A-Za-z0-9]+(_[A-Za-z0-9]+)+", h.replace("<wbr>", ""))]
+        heads = [re.sub(r"<[^>]+>", "", h).strip() for h in heads]
+        raw = [h for h in heads if re.fullmatch(r"[A-Za-z0-9.]+(_[A-Za-z0-9.]+)+", h)]
         assert raw == [], (path, raw)
+        # A column of numbers says its unit ([-] if none, [count] for a count).
+        # (The verdict and comparison tables hold numbers of many units, each with its
+        # unit in the cell.)
+        cells = re.findall(r"<table(?! class=.(?:summary|comparisons))[^>]*>.*?</table>",
+                           path.read_text(), re.S)
+        for table in cells:
+            names = [re.sub(r"<[^>]+>", "", h).strip()
+                     for h in re.findall(r"<th[^>]*>(.*?)</th>", table, re.S)]
+            body = re.findall(r"<tr>(.*?)</tr>", table.split("</thead>")[-1], re.S)
+            values = [re.findall(r"<td[^>]*>(.*?)</td>", row, re.S) for row in body]
+            for k, name in enumerate(names):
+                column = [v[k] for v in values if len(v) == len(names)]
+                numeric = column and all(re.fullmatch(r"-?[0-9][0-9.e+-]*|—|inf", c)
+                                         for c in column) and set(column) != {"—"}
+                if numeric and not re.search(r"\[[^]]+\]", name) and name != "rank":
+                    raise AssertionError((path.name, path.parent.name, name, column[:3]))
 
 
 def test_each_study_wrote_what_it_lists(report):
@@ -433,6 +502,14 @@ def _fake_results():
     add_finding(b, "Fig. 12: heading", "slight", table="metrics", row="Case 2, pinv",
                 column="max |heading| [rad]", unit="rad", low=0, high=0.2, why="T1 lost.")
     b.criterion = "the path is kept"
+    from auvctl.studies import Outcome, Tally
+
+    b.outcomes.append(Outcome("Strategies (Case 2): a strategy", "path tracked",
+                              "cross-track 0.5 m", "path lost", False,
+                              "path: cross-track 0.5 m (bound 0.1).", "metrics"))
+    b.tallies.append(Tally("Map: outcomes per strategy",
+                           Table(["strategy", "path lost [count]"], rows=[["s", 3]]),
+                           "metrics"))
     return a, b
 
 
@@ -474,6 +551,15 @@ def test_summary_page_comes_first_and_each_study_page_leads_back(tmp_path):
     assert "a run passes when the path is kept." in page
     assert "broken: failed" in page and "RuntimeError: no" in page
     assert "href='thruster/index.html#fig'" in page
+    # An outcome row comes after the numbered claims, in its own words, linked to its
+    # table; a tally under its linked title, after the success criterion.
+    assert page.index("Fig. 12") < page.index("Strategies (Case 2): a strategy")
+    assert "<span class='verdict no'>path lost</span>" in page
+    assert "href='paper_cases/index.html#table-metrics'>Strategies" in page
+    assert (page.index("Success criterion") < page.index(
+        "<h3><a href='paper_cases/index.html#metrics'>Map: outcomes per strategy</a></h3>")
+        < page.index("<h2>Studies"))
+    assert "<th>path lost [count]</th>" in page
     study = (tmp_path / "thruster" / "index.html").read_text()
     assert "href='../index.html'" in study and "<img src=\"fig.png\"" in study
     assert "<th>τ formula [s]</th>" in study and "tau_formula_s" not in study
@@ -493,6 +579,9 @@ def test_summary_page_comes_first_and_each_study_page_leads_back(tmp_path):
     ("zeta", "ζ [-]"),
     ("w_gc_rad_s", "ω_gc [rad/s]"),
     ("dT_dV_N_per_V", "dT/dV [N/V]"),
+    ("pm_zoh_0.1s_deg", "phase margin, ZOH 0.1 s [deg]"),
+    ("gm_zoh_0.05s_dB", "gain margin, ZOH 0.05 s [dB]"),
+    ("us per call", "time per call [µs]"),               # a label without its unit
 ])
 def test_column_labels(name, label):
     from auvctl.report import column_label
@@ -509,11 +598,14 @@ def test_saved_figures_are_200_dpi(tmp_path):
     with style():
         fig = plt.figure(figsize=(2.0, 1.0))
         fig.add_axes((0, 0, 1, 1)).set_axis_off()
-    # bbox "tight" around an empty axes set off: the whole 2 x 1 in canvas, 400 x 200 px.
+    # Cropped to what is drawn: an empty axes set off draws nothing, so the PNG is at most
+    # the 2 x 1 in canvas (400 x 200 px) and the margin of PAD_IN on each side.
+    from auvctl.plotting._style import PAD_IN
+
     save_figure(fig, tmp_path / "f", dpi=None)
     with Image.open(tmp_path / "f.png") as im:
         assert im.info["dpi"] == pytest.approx((200, 200), abs=0.01)
-        assert im.size[0] <= 400
+        assert im.size[0] <= 400 + 2 * PAD_IN * 200
 
 
 def test_log_axis_tick_labels_are_drawn_as_mathtext(tmp_path):
@@ -558,3 +650,50 @@ def test_parallel_studies_start_longest_first():
     assert times == sorted(times, reverse=True)
     # A study without a record may be long: it starts first.
     assert longest_first(["thruster", "new_study", "fault_map"])[0] == "new_study"
+
+
+def test_error_figure_shows_round_off_as_such():
+    # A straight leg along x: y and heading never move, their errors are round-off (1e-19 m)
+    # or exactly 0. Their panels are drawn on a fixed +-1e-9 axis, every tick label short
+    # (no 20-digit numbers), the scale as an offset text.
+    import matplotlib.pyplot as plt
+
+    import auvctl as ac
+    from auvctl.plotting.simulation import error_plot
+
+    r = ac.load_scenario("paper-case1", ["path.waypoints=[[0,0,0],[3,0,0]]",
+                                         "duration=60"]).run()
+    assert 0 < abs(r.error()[:, 1]).max() < 1e-15
+    fig = error_plot(r)
+    fig.canvas.draw()
+    for ax in fig.axes:
+        labels = [t.get_text() for t in ax.get_yticklabels()]
+        assert max(len(t) for t in labels) <= 7, (ax.get_ylabel(), labels)
+    y_axis = next(ax for ax in fig.axes if ax.get_ylabel().startswith("y error"))
+    assert y_axis.get_ylim() == (-1e-9, 1e-9)
+    assert "(round-off)" in " ".join(t.get_text() for t in y_axis.texts)
+    plt.close(fig)
+
+
+def test_map_tally_counts_every_outcome_including_new_ones():
+    # Counted from the table's outcome column: one column per outcome of the criterion in
+    # its order ("error" only where a run stopped with one), then any outcome the table has
+    # that the criterion's list does not (a vocabulary added later), so no run is lost.
+    from auvctl.studies import outcome_words
+    from auvctl.studies.fault_map import outcome_tally
+    from auvctl.success import OUTCOMES
+    from auvctl.tables import Table
+
+    t = Table(["fault set", "strategy", "outcome"], rows=[
+        ["T1", "a", "pass"], ["T1+T2", "a", "fail: path"], ["T1+T4", "a", "not applicable"],
+        ["T1", "b", "heading not controlled"], ["T1+T2", "b", "fail: path"],
+        ["T1+T4", "b", "fail: path"]])
+    tally = outcome_tally(t)
+    shown = [o for o in OUTCOMES if o != "error"] + ["not applicable"]
+    assert tally.columns == ["strategy", *(f"{outcome_words(o)} [count]" for o in shown),
+                             "fault sets [count]"]
+    assert tally.rows == [["a", 1, 0, 0, 1, 1, 3], ["b", 0, 1, 0, 2, 0, 3]]
+    # A strategy the campaign does not fly: every fault set "not run", a count apart.
+    tally = outcome_tally(t, ["a", "b", "c"])
+    assert tally.columns[-2:] == ["not run [count]", "fault sets [count]"]
+    assert tally.rows[2] == ["c", 0, 0, 0, 0, 0, 3, 3] and tally.rows[0][-2] == 0

@@ -20,9 +20,9 @@ from ..scenario import load_scenario
 from ..strategy import STRATEGIES
 from ..success import OUTCOMES, row_outcome
 from ..tables import Table
-from . import FigureOut, StudyResult, TableOut, count_runs
+from . import FigureOut, StudyResult, TableOut, Tally, count_runs, outcome_words
 
-__all__ = ["TITLE", "run", "CAMPAIGNS", "map_table"]
+__all__ = ["TITLE", "run", "CAMPAIGNS", "map_table", "outcome_tally"]
 
 TITLE = "Fault-tolerance map: which faults each strategy survives"
 
@@ -67,6 +67,46 @@ def map_table(rows: list[dict], strategies: list[str], caption: str) -> Table:
                            r.get("finish_time_s"), r.get("offset_heading_change_rad"),
                            r.get("max_heading_deviation_rad"), row_outcome(r)])
     return table
+
+
+def outcome_tally(table: Table, strategies: list[str] | None = None) -> Table:
+    """How many fault sets end in each outcome, per strategy, counted from the ``outcome``
+    column of a :func:`map_table`.
+
+    One column per outcome of :data:`auvctl.success.OUTCOMES` in its order (an outcome the
+    criterion adds gets its column), the ``error`` column only where a run stopped with
+    one, and any outcome found in the table but not in that list after them, so no run
+    goes uncounted; then, apart, ``not run``: fault sets in which the campaign did not fly
+    the strategy (shown only where there are some).
+
+    Parameters
+    ----------
+    table : Table
+        The map table.
+    strategies : list of str, optional
+        The strategies to count, in order (default: those of the table); one the table
+        does not have counts every fault set as not run.
+
+    Returns
+    -------
+    Table
+    """
+    i_f, i_s = table.columns.index("fault set"), table.columns.index("strategy")
+    i_o = table.columns.index("outcome")
+    found = [r[i_o] for r in table.rows]
+    outcomes = [o for o in OUTCOMES if o != "error" or "error" in found]
+    outcomes += [o for o in dict.fromkeys(found) if o not in outcomes]
+    if strategies is None:
+        strategies = list(dict.fromkeys(r[i_s] for r in table.rows))
+    n_sets = len({r[i_f] for r in table.rows})
+    mine = {s: [r[i_o] for r in table.rows if r[i_s] == s] for s in strategies}
+    missing = any(len(m) < n_sets for m in mine.values())
+    counts = Table(["strategy", *(f"{outcome_words(o)} [count]" for o in outcomes),
+                    *(["not run [count]"] if missing else []), "fault sets [count]"])
+    for s in strategies:
+        counts.add_row([s, *(mine[s].count(o) for o in outcomes),
+                        *([n_sets - len(mine[s])] if missing else []), n_sets])
+    return counts
 
 
 def _gains_table() -> Table:
@@ -168,23 +208,27 @@ def run(out: Path, quick: bool = False,
         vehicle = "paper's AUV" if name.endswith("paper") else "BlueROV2 Heavy"
         n_sets = len({r["fault_set"] for r in rows})
         fig = fault_map_plot(rows, strategies, title=f"{vehicle}: {n_sets} set"
-                             f"{'s' * (n_sets != 1)} of failed thrusters x "
+                             f"{'s' * (n_sets != 1)} of failed thrusters × "
                              f"{len(strategies)} strategies")
         save_figure(fig, out / f"{name}_heatmap")
-        counts = {s: {o: sum(row_outcome(r) == o for r in rows if r["strategy"] == s)
-                      for o in OUTCOMES} for s in strategies}
         result.figures.append(FigureOut(
             f"{name}_heatmap", f"{vehicle}, {n_sets} fault sets: max cross-track, final error "
             "and max heading deviation from the strategy's own command from 60 s after the "
-            "fault (log scale; n.c.: the heading is not controlled, offset test), and the "
-            "outcome. Per strategy (pass / heading not controlled / heading lost / path "
-            "lost): " + "; ".join(
-                f"{s} {counts[s]['pass']}/{counts[s]['heading not controlled']}/"
-                f"{counts[s]['fail: heading']}/{counts[s]['fail: path']}"
-                for s in strategies) + f" of {n_sets}."))
+            "fault (colour: log scale; n.c.: the heading is not controlled, offset test; "
+            "'not run': the campaign does not fly that strategy), and the outcome. The "
+            "summary counts the outcomes per strategy."))
         table = map_table(rows, strategies, f"{vehicle}: per fault set and strategy")
         table.save(out / f"{name}_table")
         result.tables.append(TableOut(f"{name}_table", table))
+        bounds = camp.runs[0].success if len(camp) else {}
+        path = (f" (path: cross-track <= {bounds['max_cross_track']:g} m, final error <= "
+                f"{bounds['final_error']:g} m)"
+                if bounds.get("max_cross_track") is not None and "final_error" in bounds
+                else "")
+        result.tallies.append(Tally(
+            f"Fault-tolerance map, {vehicle}: outcomes of the {n_sets} fault set"
+            f"{'s' * (n_sets != 1)} per strategy{path}", outcome_tally(table, strategies),
+            f"{name}_heatmap"))
         failed = [r for r in rows if r["status"] != "ok"]
         if failed:
             result.intro += (f" {vehicle}: {len(failed)} runs stopped with an error (listed "
