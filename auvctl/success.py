@@ -64,6 +64,7 @@ __all__ = [
     "OFFSET_WINDOW_S",
     "HEADING_VERDICTS",
     "finish_time",
+    "heading_command",
     "heading_deviation",
     "offset_schedule",
     "offset_test",
@@ -187,13 +188,51 @@ def finish_time(result: SimulationResult, tol: float) -> float:
     return float(result.t[outside[-1] + 1])
 
 
-def heading_deviation(result: SimulationResult, t_from: float) -> float:
-    """Largest ``|psi - psi_ref|`` of ``result`` from ``t_from`` [s] on [rad] (NaN if
-    nothing is left)."""
+def heading_command(result: SimulationResult, guidance: Any = None) -> NDArray[np.float64]:
+    """The strategy's heading command at each sample of ``result`` [rad].
+
+    A guidance that records its command (``command_history()``, as
+    :class:`~auvctl.guidance.FaultAwareGuidance`: the command ``psi_c`` without the
+    heading-rate feed-forward ``r_c / k_theta`` it adds to the reference handed to the
+    controller) gives that command, linearly interpolated between its control instants,
+    wherever it recorded one (its coupled health states); elsewhere, and for any other
+    guidance, the command is the heading reference the run recorded.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    guidance : Guidance, optional
+        The guidance object the run was flown with (after the run).
+
+    Returns
+    -------
+    (K,) ndarray
+    """
+    command = np.array(result.eta_ref[:, 5], dtype=float)
+    history = getattr(guidance, "command_history", None)
+    hist = np.empty((0, 3)) if history is None else np.asarray(history(), float)
+    if hist.shape[0] >= 1:
+        inside = (result.t >= hist[0, 0]) & (result.t <= hist[-1, 0])
+        # the command is continuous inside a coupled state; unwrap so that the
+        # interpolation does not cross the +-pi cut
+        command[inside] = np.interp(result.t[inside], hist[:, 0], np.unwrap(hist[:, 1]))
+    return command
+
+
+def heading_deviation(result: SimulationResult, t_from: float,
+                      command: NDArray[np.float64] | None = None) -> float:
+    """Largest ``|wrap(psi - command)|`` of ``result`` from ``t_from`` [s] on [rad] (NaN if
+    nothing is left).
+
+    ``command`` is :func:`heading_command` of the run; the recorded heading reference by
+    default.
+    """
     after = result.t >= t_from
     if not np.any(after):
         return float("nan")
-    return float(np.max(np.abs(result.error()[after, 5])))
+    if command is None:
+        return float(np.max(np.abs(result.error()[after, 5])))
+    return float(np.max(np.abs(wrap_angle(result.eta[after, 5] - command[after]))))
 
 
 class OffsetGuidance:
@@ -380,7 +419,8 @@ class Verdict:
 
 
 def judge(result: SimulationResult, criterion: SuccessCriterion, fault_times: list[float],
-          offset: OffsetTest | None = None) -> Verdict:
+          offset: OffsetTest | None = None,
+          command: NDArray[np.float64] | None = None) -> Verdict:
     """Apply the criterion to a run (module docstring).
 
     Parameters
@@ -394,6 +434,9 @@ def judge(result: SimulationResult, criterion: SuccessCriterion, fault_times: li
         The run's offset test (:func:`run_offset`); needed for a heading verdict when the
         criterion judges the heading and the run has a fault and keeps its path, else
         "not controlled".
+    command : (K,) ndarray, optional
+        The strategy's heading command at each sample (:func:`heading_command`); the
+        recorded heading reference by default.
 
     Returns
     -------
@@ -424,7 +467,8 @@ def judge(result: SimulationResult, criterion: SuccessCriterion, fault_times: li
         reasons.append("the run stopped early")
     path_kept = not reasons
     last = max(fault_times) if fault_times else None
-    dev = heading_deviation(result, (last or float(result.t[0])) + criterion.heading_grace)
+    dev = heading_deviation(result, (last or float(result.t[0])) + criterion.heading_grace,
+                            command)
     if not criterion.judges_heading or last is None or (offset is None and not path_kept):
         heading = "not judged"  # (a path lost fails whatever the heading does)
     elif offset is None or not offset.controlled:

@@ -271,7 +271,7 @@ def _run_parts(spec: RunSpec, scenario: Scenario) -> tuple[Any, dict[str, Any]]:
 
 
 def _simulate_run(spec: RunSpec, row: RunRow) -> None:
-    from ..success import SuccessCriterion, judge, run_offset
+    from ..success import SuccessCriterion, heading_command, judge, run_offset
 
     scenario = run_scenario(spec)
     inp = spec.inputs
@@ -279,7 +279,8 @@ def _simulate_run(spec: RunSpec, row: RunRow) -> None:
     allocator, kwargs = _run_parts(spec, scenario)
     estimator = kwargs.get("health_estimator")
     flown = replace(scenario, vehicle=plant)
-    result = flown.run(allocator=allocator, **kwargs)
+    guidance = flown.make_guidance()  # kept: its command is what the heading is judged by
+    result = flown.run(allocator=allocator, guidance=guidance, **kwargs)
     met = result.metrics()
     row.final_position_error_m = met["final_position_error_m"]
     row.max_position_error_m = met["max_position_error_norm_m"]
@@ -323,11 +324,12 @@ def _simulate_run(spec: RunSpec, row: RunRow) -> None:
     # The one criterion (auvctl.success): the path kept, and the heading where controlled.
     criterion = SuccessCriterion.from_dict(spec.success)
     onsets = [f.time for f in scenario.faults.faults]
-    verdict = judge(result, criterion, onsets)
+    command = heading_command(result, guidance)
+    verdict = judge(result, criterion, onsets, command=command)
     if criterion.judges_heading and onsets and verdict.path_kept and result.completed:
         allocator2, kwargs2 = _run_parts(spec, scenario)
         offset = run_offset(flown, result, max(onsets), allocator=allocator2, **kwargs2)
-        verdict = judge(result, criterion, onsets, offset)
+        verdict = judge(result, criterion, onsets, offset, command=command)
     row.path_kept = verdict.path_kept
     row.heading_verdict = verdict.heading
     row.finish_time_s = verdict.finish_time

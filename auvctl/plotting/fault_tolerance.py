@@ -8,6 +8,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..envelopes import PaperEnvelope
+from ..kinematics import wrap_angle
 from ..simulation.result import SimulationResult
 from ..success import OUTCOMES, row_outcome
 from ._style import THRUSTER_COLORS, style
@@ -17,16 +18,21 @@ __all__ = ["heading_profile_plot", "sweep_tradeoff_plot", "sweep_grid_plot",
 
 
 def heading_profile_plot(runs: Mapping[str, SimulationResult], fault_time: float | None = None,
-                         fig: plt.Figure | None = None) -> plt.Figure:
+                         fig: plt.Figure | None = None,
+                         commands: Mapping[str, np.ndarray] | None = None) -> plt.Figure:
     """Heading against its command, and the cross-track error, for one or more runs.
 
     Parameters
     ----------
     runs : mapping of str to SimulationResult
-        Label -> run; the first one's command is drawn dashed, every run's heading solid.
+        Label -> run; every run's heading solid, its command dashed.
     fault_time : float, optional
         Time from which the horizontal plane is under-actuated [s] (a vertical line).
     fig : matplotlib.figure.Figure, optional
+    commands : mapping of str to (K,) ndarray, optional
+        Label -> the strategy's heading command at each sample of that run [rad]
+        (:func:`auvctl.success.heading_command`); the run's recorded heading reference
+        for a label not in it.
 
     Returns
     -------
@@ -38,10 +44,12 @@ def heading_profile_plot(runs: Mapping[str, SimulationResult], fault_time: float
         ax1, ax2, ax3 = fig.subplots(3, 1, sharex=True)
         for i, (label, r) in enumerate(runs.items()):
             color = THRUSTER_COLORS[i % len(THRUSTER_COLORS)]
+            cmd = (commands or {}).get(label)
+            cmd = r.eta_ref[:, 5] if cmd is None else np.asarray(cmd, dtype=float)
             ax1.plot(r.t, np.unwrap(r.eta[:, 5]), color=color, label=f"{label}: heading")
-            ax1.plot(r.t, np.unwrap(r.eta_ref[:, 5]), color=color, ls="--", lw=1.0,
+            ax1.plot(r.t, np.unwrap(cmd), color=color, ls="--", lw=1.0,
                      label=f"{label}: command")
-            ax2.plot(r.t, r.error()[:, 5], color=color, label=label)
+            ax2.plot(r.t, wrap_angle(r.eta[:, 5] - cmd), color=color, label=label)
             ax3.plot(r.t, r.cross_track_error(), color=color, label=label)
         for ax in (ax1, ax2, ax3):
             if fault_time is not None:

@@ -16,12 +16,21 @@ from ..envelopes import compare_to_envelope, load_paper_envelopes
 from ..exceptions import InputError
 from ..guidance.fault_aware import FaultAwareGuidance, scale_damping
 from ..health import ThrusterHealth
+from ..kinematics import wrap_angle
 from ..params import load_vehicle
 from ..plotting._style import save_figure
 from ..plotting.fault_tolerance import heading_profile_plot
 from ..scenario import load_scenario
 from ..simulation.result import SimulationResult
-from ..success import OFFSET_RAD, OFFSET_TOLERANCE_RAD, PAPER_AUV, finish_time, judge, run_offset
+from ..success import (
+    OFFSET_RAD,
+    OFFSET_TOLERANCE_RAD,
+    PAPER_AUV,
+    finish_time,
+    heading_command,
+    judge,
+    run_offset,
+)
 from ..tables import Table
 from . import Comparison, FigureOut, StudyResult, TableOut, add_finding
 
@@ -101,10 +110,13 @@ def _criterion_table(out: Path) -> TableOut:
     faults = [100.0, 200.0]
     for label, name, overrides in CRITERION_RUNS:
         sc = load_scenario(name, overrides)
-        res = sc.run()
-        verdict = judge(res, PAPER_AUV, faults)
+        guidance = sc.make_guidance()
+        res = sc.run(guidance=guidance)
+        command = heading_command(res, guidance)
+        verdict = judge(res, PAPER_AUV, faults, command=command)
         if verdict.path_kept:
-            verdict = judge(res, PAPER_AUV, faults, run_offset(sc, res, max(faults)))
+            verdict = judge(res, PAPER_AUV, faults, run_offset(sc, res, max(faults)),
+                            command=command)
         off = verdict.offset
         table.add_row([label, verdict.max_cross_track, verdict.final_error,
                        verdict.finish_time, None if off is None else off.median_change,
@@ -194,13 +206,15 @@ def run(out: Path, quick: bool = False,
     c1 = load_scenario("paper-case1").run()
     c2 = load_scenario("paper-case2").run()
     ftc_scenario = load_scenario("paper-case2-ftc")
-    ftc = ftc_scenario.run()
+    g_nom = ftc_scenario.make_guidance()
+    ftc = ftc_scenario.run(guidance=g_nom)
     table = Table(["run", "paper figure", "DOF", "paper axis range", "ours max |error|",
                    "ours / paper bound", "inside"],
                   caption="Our largest error per DOF beside the paper's axis range "
                           "(max(|min|, |max|) of the panel; a curve inside the range may "
                           "peak anywhere below it). Heading error of the fault-aware run is "
-                          "from its own heading reference.")
+                          "from the heading reference handed to the controller (the "
+                          "guidance's command plus its heading-rate feed-forward).")
     for label, res, case in (("Case 1, pinv", c1, "case1"), ("Case 2, pinv (paper)", c2,
                                                                "case2"),
                              ("Case 2, fault-aware strategy", ftc, "case2")):
@@ -221,19 +235,23 @@ def run(out: Path, quick: bool = False,
     if progress is not None:
         progress('fault-aware strategy and its robustness')
     m = ftc.metrics()
-    g_nom = ftc_scenario.make_guidance()
     settled = settled_mask(ftc, g_nom, 200.0)
-    e = ftc.error()
+    # The heading is measured from the guidance's command psi_c (command_history(), without
+    # the rate feed-forward that the reference handed to the controller adds).
+    e_psi = wrap_angle(ftc.eta[:, 5] - heading_command(ftc, g_nom))
     after = ftc.t >= 200.0
     t_done = finish_time(ftc, PAPER_AUV.final_error)
     runs = {"exact model": ftc}
+    commands = {"exact model": heading_command(ftc, g_nom)}
     cases = ROBUSTNESS if not quick else {k: ROBUSTNESS[k] for k in ("exact model",
                                                                       "damping x 1.3")}
     rob = Table(["guidance model", "max cross-track [m]", "final error [m]",
-                 "finished (within 0.01 m) at [s]", "max |heading - command| after fault "
-                 "[rad]", "same, settled only [rad]", "settled within 0.08 rad"],
+                 "finished (within 0.01 m) at [s]", "max |heading - guidance command| "
+                 "after fault [rad]", "same, settled only [rad]", "settled within 0.08 rad"],
                 caption="paper-case2-ftc with the guidance's model damping wrong (the plant "
-                        "is always the paper's vehicle). Settled: from 2 time constants of the "
+                        "is always the paper's vehicle). The heading is measured from the "
+                        "guidance's command (command_history(): without the heading-rate "
+                        "feed-forward). Settled: from 2 time constants of the "
                         "model's turning dynamics after each turn (the fault declaration and "
                         "each waypoint where the course changes) until the next turn.")
     for label, factors in cases.items():
@@ -244,19 +262,22 @@ def run(out: Path, quick: bool = False,
                                    scale_damping(ftc_scenario.vehicle, factors))
             r = ftc_scenario.run(guidance=g)
             runs[label] = r
-        mr, er = r.metrics(), r.error()
+            commands[label] = heading_command(r, g)
+        mr = r.metrics()
+        er = np.abs(wrap_angle(r.eta[:, 5] - commands[label]))
         sm = settled_mask(r, g, 200.0)
         rob.add_row([label, mr["max_cross_track_m"], mr["final_position_error_m"],
                      finish_time(r, PAPER_AUV.final_error),
-                     float(np.max(np.abs(er[r.t >= 200.0, 5]))),
-                     float(np.max(np.abs(er[sm, 5]))),
-                     "yes" if np.max(np.abs(er[sm, 5])) <= 0.08 else "no"])
+                     float(np.max(er[r.t >= 200.0])), float(np.max(er[sm])),
+                     "yes" if np.max(er[sm]) <= 0.08 else "no"])
     rob.save(out / "ftc_robustness")
     result.tables.append(TableOut("ftc_robustness", rob))
-    fig = heading_profile_plot({k: runs[k] for k in list(runs)[:3]}, fault_time=200.0)
+    fig = heading_profile_plot({k: runs[k] for k in list(runs)[:3]}, fault_time=200.0,
+                               commands=commands)
     save_figure(fig, out / "ftc_heading")
     result.figures.append(FigureOut(
-        "ftc_heading", "paper-case2-ftc: heading (solid) and its command (dashed), their "
+        "ftc_heading", "paper-case2-ftc: heading (solid) and the guidance's command "
+        "(dashed; command_history(), without the rate feed-forward), their "
         "difference (green band: ±0.08 rad) and the cross-track error (red: 0.1 m), with the "
         "guidance's model exact and 30 % off in damping. After T1 fails at 200 s (dotted) the "
         "command turns with the path: about 0.61 rad on the diagonal leg, then pi/2 + 0.07, "
@@ -269,9 +290,10 @@ def run(out: Path, quick: bool = False,
         Comparison("Case 2, fault-aware: final position error [m]",
                    f"{m['final_position_error_m']:.1e}", "--",
                    f"within 0.01 m from {t_done:.0f} s on (mission time 500 s)"),
-        Comparison("Case 2, fault-aware: max |heading - command| after the fault [rad]",
-                   f"{float(np.max(np.abs(e[after, 5]))):.3f} (settled: "
-                   f"{float(np.max(np.abs(e[settled, 5]))):.3f})",
+        Comparison("Case 2, fault-aware: max |heading - guidance command| after the fault "
+                   "[rad]",
+                   f"{float(np.max(np.abs(e_psi[after]))):.3f} (settled: "
+                   f"{float(np.max(np.abs(e_psi[settled]))):.3f})",
                    "±0.2 (heading error, Fig. 12)", "target <= 0.08 rad after settling"),
     ]
     plain_c1 = c1
@@ -315,8 +337,9 @@ def _findings(result: StudyResult) -> None:
                 "path still tracked, errors about 0.4 m at most (Figs. 10-12)",
                 table="case2_criterion", row=row, column="max cross-track [m]", unit="m",
                 low=0.0, high=0.4,
-                why="The guidance commands the heading in which T2 and T3 push along the "
-                    "path; the prioritised QP puts position before heading.",
+                why="The guidance chooses the heading under which T2 and T3 give the force "
+                    "the path needs with the yaw moment that heading needs, and the "
+                    "allocation serves X, Y and N together, so the heading loop holds it.",
                 figure="ftc_heading")
     add_finding(result, "Strategies (Case 2): heading controlled by the fault-aware "
                 "strategy (offset test of the success criterion)",
@@ -324,6 +347,7 @@ def _findings(result: StudyResult) -> None:
                 table="case2_criterion", row=row,
                 column="offset test: heading change [rad]", unit="rad",
                 low=OFFSET_RAD - OFFSET_TOLERANCE_RAD, high=OFFSET_RAD + OFFSET_TOLERANCE_RAD,
-                why="Its heading stays near its command, but does not follow a "
-                    f"{OFFSET_RAD:g} rad offset of it: the path, not the controller, sets it "
-                    "(outcome: heading not controlled).", figure="ftc_heading")
+                why="The heading loop acts after T1 fails: a "
+                    f"{OFFSET_RAD:g} rad offset of the guidance's command moves the heading "
+                    "by the median change shown while the vehicle stays on the path.",
+                figure="ftc_heading")
