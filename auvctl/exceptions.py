@@ -19,6 +19,10 @@ Which one to raise:
   names the file, the row or column.
 - :class:`IdentificationError` -- a model fit to data did not converge or gave parameters
   that are not finite.
+- :class:`NotApplicableError` -- a fault-tolerance strategy cannot act for this vehicle or
+  fault set (a kind of :class:`ParameterError`: the configuration asks for something the
+  thrusters left cannot do). The message names the strategy, the vehicle, the fault set
+  and why.
 
 Messages say what was expected and what came, in the library's terms (argument, key or
 file names); they never name a command-line flag -- the command-line interface adds that.
@@ -36,6 +40,7 @@ __all__ = [
     "OutputExistsError",
     "DataError",
     "IdentificationError",
+    "NotApplicableError",
 ]
 
 
@@ -54,6 +59,15 @@ class ParameterError(AuvctlError, ValueError):
 class InputError(AuvctlError, ValueError):
     """An array or value passed to a function has the wrong shape, is not finite, or is
     outside the range the function accepts."""
+
+
+class NotApplicableError(ParameterError):
+    """A fault-tolerance strategy cannot act for a vehicle or a fault set.
+
+    For example ``strategy 'fault-aware' does not apply to 'paper-auv' with T1, T2, T3
+    failed: ...``. A campaign records such a run as "not applicable"
+    (:data:`auvctl.success.OUTCOMES`), neither a pass nor a crash.
+    """
 
 
 class SingularityError(AuvctlError, ValueError):

@@ -65,7 +65,7 @@ import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .exceptions import InputError, ParameterError
+from .exceptions import InputError, NotApplicableError, ParameterError
 from .health import ThrusterHealth
 from .kinematics import rotation_matrix, wrap_angle
 from .thruster import thrust_bounds
@@ -336,8 +336,10 @@ def design_lqr(vehicle: Vehicle, allocator: Allocator, health: ThrusterHealth,
     ParameterError
         For a weight of the wrong shape or not positive (semi-)definite.
     InputError
-        For a period that is not a positive number, or a plant that no subset of
-        :data:`DROP_ORDER` makes stabilisable (a vehicle whose free dynamics are unstable).
+        For a period that is not a positive number.
+    NotApplicableError
+        For a plant that no subset of :data:`DROP_ORDER` makes stabilisable (a vehicle whose
+        free dynamics are unstable).
     """
     if not (isinstance(period, int | float) and math.isfinite(period) and period > 0):
         raise InputError(f"LQR control period: expected a positive number of seconds, got "
@@ -362,7 +364,7 @@ def design_lqr(vehicle: Vehicle, allocator: Allocator, health: ThrusterHealth,
         if _stabilisable(Ar, Br):
             break
     else:
-        raise InputError(f"LQR design: the vehicle cannot be stabilised with "
+        raise NotApplicableError(f"LQR design: the vehicle cannot be stabilised with "
                          f"{health.describe(vehicle.thruster_names)} even with "
                          f"{', '.join(DROP_ORDER)} left free")
     Qr = Qm[np.ix_(keep, keep)]
@@ -442,6 +444,31 @@ class ReconfigurableLQR:
                                             self.period, self.Q, self.R, self._model)
         return self._designs[key]
 
+    def check_applies(self, health: ThrusterHealth) -> None:
+        """Refuse a health state in which the controller cannot act: no design exists, or
+        the design leaves both horizontal positions free (the working thrusters give no
+        horizontal force, so nothing would keep the vehicle on the path).
+
+        Parameters
+        ----------
+        health : ThrusterHealth
+
+        Raises
+        ------
+        NotApplicableError
+            Naming the vehicle, the fault set and why.
+        """
+        where = (f"strategy 'reconfigurable-lqr' does not apply to {self.vehicle.name!r} "
+                 f"with {health.describe(self.vehicle.thruster_names)}")
+        try:
+            d = self.design(health)
+        except NotApplicableError as exc:
+            raise NotApplicableError(f"{where}: {exc}") from exc
+        if "x" in d.dropped and "y" in d.dropped:
+            raise NotApplicableError(
+                f"{where}: the design on the faulted plant leaves x and y free (no "
+                "horizontal position can be regulated with the working thrusters)")
+
     def reset(self, vehicle: Vehicle, t0: float) -> None:
         """Start a run: the healthy design until :meth:`reconfigure` says otherwise."""
         if vehicle.n_thrusters != self.vehicle.n_thrusters:
@@ -451,7 +478,14 @@ class ReconfigurableLQR:
         self.reconfigure(t0, ThrusterHealth.healthy(self.vehicle))
 
     def reconfigure(self, t: float, health: ThrusterHealth) -> None:
-        """Switch to the design of the declared ``health`` at time ``t`` [s]."""
+        """Switch to the design of the declared ``health`` at time ``t`` [s].
+
+        Raises
+        ------
+        NotApplicableError
+            For a health state the controller cannot act in (:meth:`check_applies`).
+        """
+        self.check_applies(health)
         d = self.design(health)
         if d is not self._active:
             self._active = d

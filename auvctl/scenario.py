@@ -266,6 +266,38 @@ class Scenario:
             raise ParameterError(f"{self.file or self.name}: allocator: {exc}") from exc
         self.__dict__["_checked_allocator"] = alloc
 
+    def check_applies(self, guidance: Any, controller: Any) -> None:
+        """Refuse, before flying, a strategy that cannot act in a health state the run will
+        declare (with the fault schedule's own declarations, the paper's fault model).
+
+        A guidance or controller with a ``check_applies(health)`` method (the fault-aware
+        guidance, the reconfigurable LQR) is asked about the healthy state and the state
+        after each declared change; anything else applies everywhere. With a health
+        estimator of the caller's the states are not known in advance, and the guidance or
+        controller refuses when the estimate reaches one.
+
+        Parameters
+        ----------
+        guidance, controller : object or None
+
+        Raises
+        ------
+        NotApplicableError
+            Naming the strategy, the vehicle, the fault set and why.
+        """
+        checks = [getattr(part, "check_applies", None) for part in (guidance, controller)]
+        checks = [c for c in checks if c is not None]
+        if not checks:
+            return
+        from .health import OracleHealthEstimator
+
+        estimator = OracleHealthEstimator(self.faults)
+        states = [estimator.reset(self.vehicle, 0.0)]
+        states += [estimator.update(t, None) for t in estimator.change_times()]
+        for health in states:
+            for check in checks:
+                check(health)
+
     def run(
         self,
         allocator: Allocator | None = None,
@@ -297,6 +329,8 @@ class Scenario:
             kwargs["controller"] = self.make_controller(alloc)
         gains = None if kwargs.get("controller") is not None else self.gains
         guidance = kwargs.pop("guidance") if "guidance" in kwargs else self.make_guidance()
+        if kwargs.get("health_estimator") is None:
+            self.check_applies(guidance, kwargs.get("controller"))
         return simulate(
             self.vehicle, self.path if guidance is None else guidance, alloc,
             duration=self.duration, gains=gains,

@@ -487,14 +487,19 @@ def judge(result: SimulationResult, criterion: SuccessCriterion, fault_times: li
                    reasons=tuple(reasons))
 
 
-#: The outcomes of a run, as tables and the map show them (:attr:`Verdict.label`, and
-#: ``"error"`` for a run that did not finish).
-OUTCOMES = ("pass", "heading not controlled", "fail: heading", "fail: path", "error")
+#: The outcomes of a run, as tables and the map show them (:attr:`Verdict.label`;
+#: ``"not applicable"`` for a strategy that refused the vehicle or fault set,
+#: :class:`~auvctl.exceptions.NotApplicableError`; ``"error"`` for a run that did not
+#: finish).
+OUTCOMES = ("pass", "heading not controlled", "fail: heading", "fail: path",
+            "not applicable", "error")
 
 
 def row_outcome(row: dict[str, Any]) -> str:
     """The outcome of a campaign ``row`` (its ``status``, ``path_kept``, ``heading_verdict``
     and ``success`` columns): one of :data:`OUTCOMES`."""
+    if row.get("status") == "not applicable":
+        return "not applicable"
     if row.get("status") != "ok":
         return "error"
     if not row.get("path_kept", row.get("success")):

@@ -127,9 +127,16 @@ def test_outcome_and_summary_use_the_same_verdict():
         {"fault_set": "T1", "strategy": "c", "allocator": "pinv", "status": "ok",
          "success": False, "path_kept": False, "heading_verdict": "not judged",
          "max_position_error_after_fault_m": 3.0, "final_position_error_m": 1.0},
+        {"fault_set": "T1", "strategy": "d", "allocator": "pinv",
+         "status": "not applicable", "success": False, "path_kept": None,
+         "heading_verdict": None, "max_position_error_after_fault_m": None,
+         "final_position_error_m": None},
     ]
-    assert [row_outcome(r) for r in rows] == ["pass", "heading not controlled", "fail: path"]
+    assert [row_outcome(r) for r in rows] == ["pass", "heading not controlled", "fail: path",
+                                              "not applicable"]
     t = summarize(rows)
     assert t.columns[1] == "strategy"
-    assert [(r[1], r[4], r[5]) for r in t.rows] == [("a", 1.0, 0), ("b", 0.0, 1),
-                                                    ("c", 0.0, 0)]
+    assert list(t.columns[3:6]) == ["failed", "not applicable", "success rate [-]"]
+    # (strategy, failed, not applicable, success rate, heading not controlled)
+    assert [(r[1], r[3], r[4], r[5], r[6]) for r in t.rows] == [
+        ("a", 0, 0, 1.0, 0), ("b", 0, 0, 0.0, 1), ("c", 0, 0, 0.0, 0), ("d", 0, 1, 0.0, 0)]

@@ -98,7 +98,10 @@ class RunRow:
     setting : str
         Label of the swept setting (``[axes] settings``), ``""`` without one.
     status : str
-        ``"ok"``, ``"stopped"`` (the run ended early: every thruster lost) or ``"error"``.
+        ``"ok"``, ``"stopped"`` (the run ended early: every thruster lost), ``"not
+        applicable"`` (the strategy cannot act for this vehicle and fault set:
+        :class:`~auvctl.exceptions.NotApplicableError`, whose message is in ``error``) or
+        ``"error"``.
     error : str
         ``"<exception class>: <first line of its message>"`` of a failed run, why and when
         a stopped run stopped, else ``""``.
@@ -296,7 +299,7 @@ NONDETERMINISTIC = ("wall_time_s",)
 MAX_LOG_BYTES = 1 * 2**30
 
 #: Statuses a row can have.
-STATUSES = ("ok", "stopped", "error")
+STATUSES = ("ok", "stopped", "not applicable", "error")
 
 
 def check_row(row: Any, where: str) -> dict:

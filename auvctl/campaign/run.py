@@ -234,13 +234,20 @@ def execute_run(spec: RunSpec) -> RunRow:
     -------
     RunRow
         Its record: ``status`` is ``"ok"``, ``"stopped"`` (every thruster lost, or declared
-        lost, before the end: the metrics cover the run up to then) or ``"error"``.
+        lost, before the end: the metrics cover the run up to then), ``"not applicable"``
+        (the strategy refused the vehicle or the fault set) or ``"error"``.
     """
+    from ..exceptions import NotApplicableError
+
     row = _empty_row(spec)
     t0 = time.perf_counter()
     try:
         _simulate_run(spec, row)
         row.status = row.status or "ok"
+    except NotApplicableError as exc:  # an outcome, neither a pass nor a crash
+        row.status = "not applicable"
+        row.success = False
+        row.error = first_line(exc)
     except Exception as exc:  # noqa: BLE001 -- a failed run is data, not a crash
         row.status = "error"
         row.success = False

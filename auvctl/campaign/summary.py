@@ -70,8 +70,10 @@ def summarize(rows: Iterable[Row]) -> Table:
     -------
     Table
         Columns: fault set, allocator (``strategy`` when the campaign varies strategies),
-        runs, failed, success rate [-], runs whose heading was not controlled (offset test;
-        0 where the criterion does not judge the heading), max and median of the max
+        runs, failed, runs where the strategy does not apply (refused the vehicle or the
+        fault set; neither failed nor successful), success rate [-] (of all runs), runs
+        whose heading was not controlled (offset test; 0 where the criterion does not
+        judge the heading), max and median of the max
         position error after the fault [m], max final error [m].
     """
     rows = list(rows)
@@ -79,7 +81,7 @@ def summarize(rows: Iterable[Row]) -> Table:
     groups: dict[tuple[str, str], list[Row]] = {}
     for r in rows:
         groups.setdefault((fault_set_label(r), r[by]), []).append(r)
-    table = Table(["fault set", by, "runs", "failed", "success rate [-]",
+    table = Table(["fault set", by, "runs", "failed", "not applicable", "success rate [-]",
                    "heading not controlled", "max error after fault, max [m]",
                    "max error after fault, median [m]", "final error, max [m]"],
                   caption="Per fault set and " + by + ", over the other varied inputs: "
@@ -87,14 +89,17 @@ def summarize(rows: Iterable[Row]) -> Table:
                           "the path kept -- cross-track, final error, finish time, error "
                           "after the fault within the campaign's limits -- and, where the "
                           "campaign judges it, the heading kept; a heading that fails the "
-                          "offset test is 'not controlled'), and the position errors.")
+                          "offset test is 'not controlled'; a strategy that cannot act for "
+                          "the vehicle or fault set is 'not applicable', counted apart), and "
+                          "the position errors.")
     rank = {fs: k for k, fs in enumerate(fault_set_order(fs for fs, _ in groups))}
     for key in sorted(groups, key=lambda k: (rank[k[0]], k[1])):
         g = groups[key]
         ok = [r for r in g if r["status"] == "ok"]
         errs = [r["max_position_error_after_fault_m"] for r in ok]
         finals = [r["final_position_error_m"] for r in ok]
-        table.add_row([key[0], key[1], len(g), len(g) - len(ok),
+        refused = sum(r["status"] == "not applicable" for r in g)
+        table.add_row([key[0], key[1], len(g), len(g) - len(ok) - refused, refused,
                        sum(bool(r["success"]) for r in g) / len(g),
                        sum(r.get("heading_verdict") == "not controlled" for r in g),
                        max(errs) if errs else math.nan,

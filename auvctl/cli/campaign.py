@@ -143,7 +143,9 @@ def run(args: argparse.Namespace) -> int:
 
     table = summarize(result.rows)
     before = [f"{campaign.name}: {len(campaign)} runs ({result.ran} run now, {result.resumed} "
-              f"resumed) in {result.wall_time_s:.1f} s; {result.failed} failed, {success} "
+              f"resumed) in {result.wall_time_s:.1f} s; {result.failed} failed, "
+              f"{sum(r['status'] == 'not applicable' for r in result.rows)} not applicable "
+              f"(the strategy cannot act for that vehicle and fault set), {success} "
               "reached the end of the path", ""]
     print_output(args, [table], summary, before=before)
     if fmt == "text":

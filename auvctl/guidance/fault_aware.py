@@ -56,9 +56,12 @@ Two strategies are built on this (:mod:`auvctl.strategy`):
 When the working thrusters make ``X, Y, N`` independently (no fault, or one horizontal
 fault on the paper's AUV) the guidance returns the path's reference unchanged, so a run
 without faults is the same run to the last bit. With fewer than two independent horizontal
-DOFs nothing can be steered and the path's reference is returned too (the allocator reports
-the lost DOFs). The reconfiguration is chosen from the health *estimate* at each control
-instant (the one the allocator uses), so it starts when a fault is declared.
+DOFs the position-first guidance returns the path's reference too (the allocator reports
+the lost DOFs); the fault-aware guidance refuses such a state, and one without any yaw
+moment or any horizontal force, with :class:`~auvctl.exceptions.NotApplicableError`
+(:func:`heading_authority_refusal`). The reconfiguration is chosen from the health
+*estimate* at each control instant (the one the allocator uses), so it starts when a fault
+is declared.
 
 Position reference: the path's time-parameterised point, as for :class:`WaypointPath`.
 
@@ -72,136 +75,35 @@ crab/drift angle ``beta``); Rauber et al., Eq. 23 (the T2/T3 configuration).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._linalg import range_and_left_null
-from ..exceptions import InputError, ParameterError
+from ..exceptions import InputError, NotApplicableError, ParameterError
 from ..health import ThrusterHealth
 from ..kinematics import wrap_angle
 from ..params import Vehicle
 from ..vehicle import configuration_matrix, coriolis_from_mass, damping_matrix, mass_matrix
+from .coupling import (
+    H_ROWS,
+    HorizontalCoupling,
+    heading_authority_refusal,
+    horizontal_coupling,
+    moment_free_direction,
+)
 from .path import WaypointPath
 
 __all__ = ["FaultAwareGuidance", "PositionFirstGuidance", "HorizontalCoupling",
-           "horizontal_coupling", "moment_free_direction", "scale_damping",
+           "horizontal_coupling", "heading_authority_refusal", "moment_free_direction",
+           "scale_damping",
            "scale_added_mass", "signed_cross_track"]
 
-_H = [0, 1, 5]  # rows X, Y, N of tau
+_H = H_ROWS  # rows X, Y, N of tau
 
 #: Distance to the reference point [m] within which the pure-pursuit heading (used when yaw
 #: is independent of the forces) is held instead of recomputed: the direction to a point
 #: the vehicle sits on is undefined.
 PURSUIT_DEADBAND = 0.02
-
-
-@dataclass(frozen=True)
-class HorizontalCoupling:
-    """How the working thrusters constrain the horizontal plane.
-
-    Attributes
-    ----------
-    rank : int
-        Rank of the ``X, Y, N`` rows of the working thrusters' ``B`` (3: independent).
-    c : (3,) ndarray or None
-        For rank 2, the unit left null vector: every achievable ``(X, Y, N)`` has
-        ``c . (X, Y, N) = 0``; None otherwise.
-    push_direction : float or None
-        For rank 2 with ``c_N != 0``: body angle [rad] of the horizontal force the thrusters
-        make with no yaw moment (``c_X X + c_Y Y = 0``); None otherwise.
-    """
-
-    rank: int
-    c: NDArray[np.float64] | None
-    push_direction: float | None
-
-
-def horizontal_coupling(B: NDArray[np.float64], working: ArrayLike) -> HorizontalCoupling:
-    """The coupling of ``X, Y, N`` left by the working thrusters.
-
-    Parameters
-    ----------
-    B : (6, m) ndarray
-        Configuration matrix.
-    working : (m,) bool array_like
-        Thrusters that can deliver thrust.
-
-    Returns
-    -------
-    HorizontalCoupling
-    """
-    Bh = np.asarray(B, float)[_H][:, np.asarray(working, bool)]
-    if Bh.size == 0 or not np.any(Bh):
-        return HorizontalCoupling(0, None, None)
-    span, left = range_and_left_null(Bh)
-    rank = span.shape[1]
-    if rank != 2:
-        return HorizontalCoupling(rank, None, None)
-    c = left[:, 0]
-    c = c / np.linalg.norm(c) * (1.0 if c[2] <= 0 else -1.0)
-    push = None
-    if abs(c[2]) > 1e-9:
-        push = math.atan2(-c[0], c[1])  # N = 0 needs (X, Y) along (c_Y, -c_X)
-    return HorizontalCoupling(rank, c, push)
-
-
-def moment_free_direction(vehicle: Vehicle, c: NDArray[np.float64], speed: float,
-                          n_grid: int = 721) -> list[tuple[float, float]]:
-    """Body directions of steady motion whose required force the coupling allows.
-
-    Solves ``g(beta) = c . tau_h(beta) = 0`` with ``tau(beta) = C(nu) nu + D(nu) nu`` at
-    ``nu = speed (cos beta, sin beta, 0, 0, 0, 0)`` (sign changes on a grid, refined by
-    bisection to 1e-12 rad).
-
-    Parameters
-    ----------
-    vehicle : Vehicle
-        The model (mass, added mass, damping).
-    c : (3,) ndarray
-        Left null vector of the ``X, Y, N`` rows (:func:`horizontal_coupling`).
-    speed : float
-        Speed through the water [m/s], > 0.
-    n_grid : int, default 721
-        Grid points on ``[-pi, pi]``.
-
-    Returns
-    -------
-    list of (beta, slope)
-        Each root ``beta`` [rad] with ``slope = d g / d beta`` [N / rad]. With ``c_N < 0``
-        (the convention of :func:`horizontal_coupling`) a root with ``slope > 0`` is one
-        where a heading error is opposed by the coupled yaw moment.
-    """
-    M = mass_matrix(vehicle)
-
-    def g(beta: float) -> float:
-        nu = speed * np.array([math.cos(beta), math.sin(beta), 0.0, 0.0, 0.0, 0.0])
-        tau = coriolis_from_mass(M, nu) @ nu + damping_matrix(vehicle, nu) @ nu
-        return float(c @ tau[_H])
-
-    grid = np.linspace(-math.pi, math.pi, n_grid)
-    vals = np.array([g(b) for b in grid])
-    roots = []
-    for i in range(n_grid - 1):
-        a, b = grid[i], grid[i + 1]
-        fa, fb = vals[i], vals[i + 1]
-        if fa == 0.0:
-            roots.append(a)
-            continue
-        if fa * fb < 0:
-            for _ in range(60):
-                mid = 0.5 * (a + b)
-                fm = g(mid)
-                if fa * fm <= 0:
-                    b, fb = mid, fm
-                else:
-                    a, fa = mid, fm
-                if b - a < 1e-12:
-                    break
-            roots.append(0.5 * (a + b))
-    h = 1e-6
-    return [(float(wrap_angle(r)), (g(r + h) - g(r - h)) / (2 * h)) for r in roots]
 
 
 class PositionFirstGuidance:
@@ -253,7 +155,7 @@ class PositionFirstGuidance:
                                  f"[m/s], got {speed!r}")
         healthy = horizontal_coupling(self.B, np.ones(model.n_thrusters, bool))
         if healthy.rank < 2:
-            raise ParameterError(
+            raise NotApplicableError(
                 f"{self.label} guidance does not apply to {model.name!r}: with every thruster "
                 f"working its thrusters make only {healthy.rank} independent horizontal "
                 "DOF(s) of X, Y, N; at least 2 are needed to steer")
@@ -611,8 +513,33 @@ class FaultAwareGuidance(PositionFirstGuidance):
         self._d = lin[_H]
         self._m = np.diag(self._M)[_H]
 
+    def check_applies(self, health: ThrusterHealth) -> None:
+        """Refuse a health state in which the strategy cannot act
+        (:func:`heading_authority_refusal`).
+
+        Parameters
+        ----------
+        health : ThrusterHealth
+            A health estimate (the guidance checks each one it is given, once).
+
+        Raises
+        ------
+        NotApplicableError
+            Naming the vehicle, the fault set and why.
+        """
+        key = health.working.tobytes()
+        if key in self._applies:
+            return
+        reason = heading_authority_refusal(self.B, health.working)
+        if reason is not None:
+            raise NotApplicableError(
+                f"strategy {self.label!r} does not apply to {self.model.name!r} with "
+                f"{health.describe(self.model.thruster_names)}: {reason}")
+        self._applies.add(key)
+
     def reset(self, vehicle: Vehicle, t0: float) -> None:
         """Start a run: forget the command, its correction and its history."""
+        self._applies: set[bytes] = getattr(self, "_applies", set())
         super().reset(vehicle, t0)
         self._delta = 0.0
         self._tc_prev = float(t0)
@@ -661,7 +588,13 @@ class FaultAwareGuidance(PositionFirstGuidance):
         -------
         (6,) ndarray
             ``[x_r, y_r, z_r, 0, 0, psi_c + r_c / k_theta]`` [m, rad].
+
+        Raises
+        ------
+        NotApplicableError
+            For a health estimate in which the strategy cannot act (:meth:`check_applies`).
         """
+        self.check_applies(health)
         hc, roots = self.coupling(health)
         if hc.rank != 2 or not roots or abs(hc.c[2]) <= 1e-9:
             self._delta = 0.0

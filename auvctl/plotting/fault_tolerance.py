@@ -129,11 +129,13 @@ def sweep_tradeoff_plot(rows: Sequence[Mapping], envelope: PaperEnvelope,
 #: (Okabe-Ito: blue pass, orange and sky for the heading, vermillion for the path), and
 #: the text colour that reads on it.
 _COLOURS = {"pass": "#0072B2", "heading not controlled": "#E69F00",
-            "fail: heading": "#56B4E9", "fail: path": "#D55E00", "error": "#999999"}
+            "fail: heading": "#56B4E9", "fail: path": "#D55E00",
+            "not applicable": "#F0F0F0", "error": "#999999"}
 _TEXT_ON = {"pass": "white", "heading not controlled": "black", "fail: heading": "black",
-            "fail: path": "white", "error": "black"}
+            "fail: path": "white", "not applicable": "black", "error": "black"}
 _SHORT = {"pass": "pass", "heading not controlled": "n.c.",
-          "fail: heading": "heading", "fail: path": "path", "error": "error"}
+          "fail: heading": "heading", "fail: path": "path", "not applicable": "n.a.",
+          "error": "error"}
 
 
 def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
@@ -173,9 +175,11 @@ def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
         for ax, (key, label) in zip(axes[:3], metrics, strict=True):
             data = np.full((len(sets), len(strategies)), np.nan)
             uncontrolled = np.zeros(data.shape, bool)
+            refused = np.zeros(data.shape, bool)
             for i, fs in enumerate(sets):
                 for j, s in enumerate(strategies):
                     r = index.get((fs, s))
+                    refused[i, j] = r is not None and r.get("status") == "not applicable"
                     if r is not None and r.get("status") == "ok" and r.get(key) is not None:
                         data[i, j] = r[key]
                         uncontrolled[i, j] = (key == "max_heading_deviation_rad" and
@@ -187,6 +191,8 @@ def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
                 text = "--" if np.isnan(v) else (f"{v:.2g}" if v >= 1e-3 else "<1e-3")
                 if uncontrolled[i, j]:
                     text = "n.c."
+                if refused[i, j]:
+                    text = "n.a."
                 ax.text(j, i, text, ha="center", va="center", fontsize=8,
                         color="k" if shown[i, j] > -1.0 else "w")  # on viridis' light end
         # One colour scale for the three metric panels (same map and limits).
@@ -203,8 +209,8 @@ def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
                     code[i, j] = labels.index(row_outcome(r))
         axes[3].imshow(code, aspect="auto", vmin=-0.5, vmax=len(labels) - 0.5,
                        cmap=ListedColormap([_COLOURS[k] for k in labels]))
-        axes[3].set_title("outcome (auvctl.success)\nn.c.: heading not controlled",
-                          fontsize=8)
+        axes[3].set_title("outcome (auvctl.success)\nn.c.: heading not controlled, "
+                          "n.a.: strategy not applicable", fontsize=8)
         for (i, j), v in np.ndenumerate(code):
             axes[3].text(j, i, "" if np.isnan(v) else _SHORT[labels[int(v)]], ha="center",
                          va="center", fontsize=8,

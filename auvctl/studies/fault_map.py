@@ -61,7 +61,7 @@ def map_table(rows: list[dict], strategies: list[str], caption: str) -> Table:
             if r is None:
                 continue
             if r["status"] != "ok":
-                table.add_row([fs, s, None, None, None, None, None, "error"])
+                table.add_row([fs, s, None, None, None, None, None, row_outcome(r)])
                 continue
             table.add_row([fs, s, r["max_cross_track_m"], r["final_position_error_m"],
                            r.get("finish_time_s"), r.get("offset_heading_change_rad"),
@@ -178,14 +178,15 @@ def run(out: Path, quick: bool = False,
             "and max heading deviation from the strategy's own command from 60 s after the "
             "fault (log scale; n.c.: the heading is not controlled, offset test), and the "
             "outcome. Per strategy (pass / heading not controlled / heading lost / path "
-            "lost): " + "; ".join(
+            "lost / not applicable): " + "; ".join(
                 f"{s} {counts[s]['pass']}/{counts[s]['heading not controlled']}/"
-                f"{counts[s]['fail: heading']}/{counts[s]['fail: path']}"
+                f"{counts[s]['fail: heading']}/{counts[s]['fail: path']}/"
+                f"{counts[s]['not applicable']}"
                 for s in strategies) + f" of {n_sets}."))
         table = map_table(rows, strategies, f"{vehicle}: per fault set and strategy")
         table.save(out / f"{name}_table")
         result.tables.append(TableOut(f"{name}_table", table))
-        failed = [r for r in rows if r["status"] != "ok"]
+        failed = [r for r in rows if r["status"] not in ("ok", "not applicable")]
         if failed:
             result.intro += (f" {vehicle}: {len(failed)} runs stopped with an error (listed "
                              "in the table as 'error').")
