@@ -482,7 +482,13 @@ class FaultAwareGuidance(PositionFirstGuidance):
     the vehicle's present ``J``, ``psi_c = psi + J / (c_N d_r)`` with ``e`` the body-frame
     offset from the reference point. ``J`` is conserved by the thrusters, so this command
     is constant while the vehicle moves to it, and the position error can go to zero. The
-    plan continues from it when the reference moves again.
+    plan continues from it when the reference moves again. A model without linear yaw
+    damping (``d_r = 0``: the BlueROV2's yaw damping is purely quadratic) has no such
+    ``J``: near rest its damping vanishes and the coupling only constrains the
+    acceleration, so the vehicle, heading held, can still move along one body direction;
+    the command then holds. (Turning that direction towards the reference point instead,
+    pure pursuit, was tried: it asks for heading changes of order 1 rad for position errors
+    of a few centimetres, and the BlueROV2 spun through 14 rad at rest.)
 
     *Feed-forward*: the heading reference handed to the controller is ``psi_c + r_c /
     k_theta``, with ``r_c = r_p - k_I y_e - k_P y_e'`` the command's own rate (``r_p`` the
@@ -603,7 +609,13 @@ class FaultAwareGuidance(PositionFirstGuidance):
         dt = max(0.0, t - self._tc_prev)
         self._tc_prev = float(t)
         ref = super().reference(t, eta, nu, health)  # the plan psi_p (and its rate)
-        if self.leg_course(t) is None:
+        if self.leg_course(t) is None and not self._d[2] > 0:
+            # No linear yaw damping (the BlueROV2's is purely quadratic): no J to trade at
+            # rest, any heading is moment-free there and the command holds (class Notes).
+            psi_c = float(ref[5]) + self._delta
+            self._r_cmd = 0.0
+            r_c = 0.0
+        elif self.leg_course(t) is None:
             psi_c = self.rest_heading(hc.c, eta, nu, ref)
             self._psi_cmd = psi_c - self._delta  # the plan continues from here
             self._r_cmd = 0.0
