@@ -70,9 +70,9 @@ def test_map_without_fault_sets_is_one_line_in_the_cli(tmp_path, capsys):
 
 
 def test_builtin_map_and_sweep_campaigns_have_the_stated_size():
-    # 6 + 15 sets x 5 strategies; 8 + 28 sets x 5; a 2 x 3 x 4 x 3 grid of settings.
-    assert len(load_campaign("fault-map-paper")) == 105
-    assert len(load_campaign("fault-map-bluerov2")) == 180
+    # 6 + 15 sets x 6 strategies; 8 + 28 sets x 6; a 2 x 3 x 4 x 3 grid of settings.
+    assert len(load_campaign("fault-map-paper")) == 126
+    assert len(load_campaign("fault-map-bluerov2")) == 216
     assert len(load_campaign("case2-sweep")) == 72
     assert set(STRATEGIES) == {"paper-pinv", "bounded-qp", "prioritized-qp", "position-first",
                                "fault-aware", "reconfigurable-lqr"}
