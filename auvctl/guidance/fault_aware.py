@@ -105,6 +105,12 @@ _H = H_ROWS  # rows X, Y, N of tau
 #: the vehicle sits on is undefined.
 PURSUIT_DEADBAND = 0.02
 
+#: Dead zone of the planned turn's adaptation [m]: cross-track errors below it do not
+#: adapt the plan. The fault-free Case 1 cuts its corners by 0.035 m, always to the inside
+#: of the turn, so a cross-track error of that size is correlated with the turn rate
+#: whatever the model; 0.05 m leaves it out.
+ADAPTATION_DEADZONE = 0.05
+
 
 class PositionFirstGuidance:
     """Pose reference with a heading *predicted* from the health estimate and the model.
@@ -191,6 +197,8 @@ class PositionFirstGuidance:
         self._r_cmd = 0.0
         self._t_prev = float(t0)
         self._course: float | None = None
+        #: Factor on the model's coupled moment in the planned turn (1: the model's own).
+        self._turn_gain = 1.0
         #: ``"path"`` (the path's heading) or ``"steered"`` (commanded from the coupling).
         self.mode = "path"
 
@@ -320,7 +328,7 @@ class PositionFirstGuidance:
         h = dt / n_sub
         psi, r = self._psi_cmd, self._r_cmd
         for _ in range(n_sub):
-            Mz = self.coupled_moment(hc.c, chi - psi, self.speed)
+            Mz = self._turn_gain * self.coupled_moment(hc.c, chi - psi, self.speed)
             r = (self._Iz * r + h * Mz) / (self._Iz + h * (self._Nr + self._Nrr * abs(r)))
             psi += h * r
         self._psi_cmd, self._r_cmd = float(psi), float(r)
@@ -454,6 +462,8 @@ class FaultAwareGuidance(PositionFirstGuidance):
         ``k_I`` [rad / (m s)] of the plan's correction (Notes).
     correction_limit : float, default 0.5
         Bound on that correction [rad].
+    turn_adaptation_gain : float, default 60
+        ``gamma`` [1 / (m rad)] of the planned turn's adaptation (Notes); 0 turns it off.
 
     Notes
     -----
@@ -490,6 +500,21 @@ class FaultAwareGuidance(PositionFirstGuidance):
     pure pursuit, was tried: it asks for heading changes of order 1 rad for position errors
     of a few centimetres, and the BlueROV2 spun through 14 rad at rest.)
 
+    *Adapting the planned turn*: the plan's turn is as fast as the model's ratio of yaw
+    to sway damping makes it (its time constant ``d_r |c_N| / g'``), and with that ratio
+    30 % off the planned heading turns 30-45 % too slowly or too fast after a change of
+    course; the heading loop holds the wrong plan and the vehicle crabs off the path faster
+    than ``delta`` corrects it. The plan's coupled moment is therefore scaled by a factor
+    ``k`` (1 at the start, bounded to [0.5, 2]) adapted from the measured cross-track error
+    while the plan turns, a gradient (MIT) rule: ``k_dot = -gamma y_dz r_p``, with ``r_p``
+    the plan's turn rate (a faster turn moves the heading by ``r_p`` per unit of ``k``, and
+    a heading increment increases ``y_e``'s rate) and ``y_dz`` the cross-track error less a
+    dead zone of :data:`ADAPTATION_DEADZONE` (corners are cut to the inside of the turn
+    whatever the model). On a straight leg ``r_p`` is zero and ``k`` does not move, so it
+    does not turn the heading back from an offset of the command; with the model exact the
+    error stays inside the dead zone and ``k`` stays 1 (Case 2 is the same run to the
+    last bit).
+
     *Feed-forward*: the heading reference handed to the controller is ``psi_c + r_c /
     k_theta``, with ``r_c = r_p - k_I y_e - k_P y_e'`` the command's own rate (``r_p`` the
     plan's; ``y_e'`` from the measured velocity), so the rate loop's demand is ``k_theta (psi_c -
@@ -502,10 +527,11 @@ class FaultAwareGuidance(PositionFirstGuidance):
     def __init__(self, path: WaypointPath, model: Vehicle, *, speed: float | None = None,
                  k_theta: float = 0.5, cross_track_gain: float = 0.0,
                  cross_track_integral_gain: float = 0.06,
-                 correction_limit: float = 0.5) -> None:
+                 correction_limit: float = 0.5, turn_adaptation_gain: float = 60.0) -> None:
         for name, value in (("k_theta", k_theta), ("cross_track_gain", cross_track_gain),
                             ("cross_track_integral_gain", cross_track_integral_gain),
-                            ("correction_limit", correction_limit)):
+                            ("correction_limit", correction_limit),
+                            ("turn_adaptation_gain", turn_adaptation_gain)):
             if (isinstance(value, bool) or not isinstance(value, int | float)
                     or not math.isfinite(value) or value < 0 or (name == "k_theta" and value == 0)):
                 raise ParameterError(f"fault-aware guidance: {name}: expected a non-negative "
@@ -514,6 +540,7 @@ class FaultAwareGuidance(PositionFirstGuidance):
         self.k_p = float(cross_track_gain)
         self.k_i = float(cross_track_integral_gain)
         self.delta_max = float(correction_limit)
+        self.gamma = float(turn_adaptation_gain)
         super().__init__(path, model, speed=speed)
         lin = -np.asarray(model.linear_damping, float)
         self._d = lin[_H]
@@ -632,6 +659,9 @@ class FaultAwareGuidance(PositionFirstGuidance):
                 y_dot = -math.sin(leg) * vn + math.cos(leg) * ve
                 self._delta = min(self.delta_max,
                                   max(-self.delta_max, self._delta - dt * self.k_i * y_e))
+                y_dz = math.copysign(max(0.0, abs(y_e) - ADAPTATION_DEADZONE), y_e)
+                self._turn_gain = min(2.0, max(0.5, self._turn_gain
+                                               - dt * self.gamma * y_dz * self._r_cmd))
             psi_c = float(ref[5]) + self._delta - self.k_p * y_e
             r_c = self._r_cmd - self.k_i * y_e - self.k_p * y_dot
         self._hist.append((float(t), psi_c, r_c))
