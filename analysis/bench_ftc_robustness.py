@@ -10,10 +10,13 @@ course change of the path left out (264, 297 and 380 s).
 Results are printed and written to ``docs/benchmarks/ftc_robustness.json`` and
 ``docs/benchmarks/ftc_robustness.rst`` (a table that ``docs/fault_tolerance.rst``
 includes). Eleven 500 s runs, about a minute each on a loaded 2-core machine.
+``--turn-adaptation-gain 0 --stem ftc_robustness_before`` gives the table without the
+adaptation of the planned turn (``docs/benchmarks/ftc_robustness_before.*``).
 
 Usage::
 
     .venv/bin/python analysis/bench_ftc_robustness.py [--no-write]
+        [--turn-adaptation-gain G] [--stem NAME]
 """
 
 from __future__ import annotations
@@ -63,8 +66,8 @@ def case_metrics(overrides: list[str]) -> dict[str, float]:
             "settled_heading_error_rad": float(err[settled].max())}
 
 
-def cases() -> list[tuple[str, list[str]]]:
-    """(label, overrides) of every run."""
+def cases(extra: list[str] | None = None) -> list[tuple[str, list[str]]]:
+    """(label, overrides) of every run, each with ``extra`` overrides added."""
     out: list[tuple[str, list[str]]] = [("exact", [])]
     for fu, fv, fr in itertools.product((0.7, 1.3), repeat=3):
         scale = [fu, fv, 1.0, 1.0, 1.0, fr]
@@ -72,23 +75,35 @@ def cases() -> list[tuple[str, list[str]]]:
                     [f"guidance.damping_scale={scale}"]))
     for f in (0.7, 1.3):
         out.append((f"added mass x{f}", [f"guidance.added_mass_scale={[f] * 6}"]))
-    return out
+    return [(label, overrides + list(extra or [])) for label, overrides in out]
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the table and write it (unless ``--no-write``)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--no-write", action="store_true", help="print only")
+    ap.add_argument("--turn-adaptation-gain", type=float, default=None,
+                    help="guidance.turn_adaptation_gain of every run (default: the "
+                         "guidance's own)")
+    ap.add_argument("--stem", default="ftc_robustness",
+                    help="file name of the outputs in docs/benchmarks (no suffix)")
     args = ap.parse_args(argv)
+    extra = ([] if args.turn_adaptation_gain is None
+             else [f"guidance.turn_adaptation_gain={args.turn_adaptation_gain}"])
     rows = []
-    for label, overrides in cases():
+    for label, overrides in cases(extra):
         res = case_metrics(overrides)
         rows.append({"model": label, **res})
         print(f"{label:40s} xte {res['max_cross_track_m']:.4f} m  final "
               f"{res['final_error_m']:.1e} m  heading {res['max_heading_error_rad']:.4f} / "
               f"{res['settled_heading_error_rad']:.4f} rad", flush=True)
+    command = "python analysis/bench_ftc_robustness.py"
+    if args.turn_adaptation_gain is not None:
+        command += f" --turn-adaptation-gain {args.turn_adaptation_gain:g}"
+    if args.stem != "ftc_robustness":
+        command += f" --stem {args.stem}"
     lines = [".. list-table:: ``paper-case2-ftc`` with the guidance model wrong "
-             "(``analysis/bench_ftc_robustness.py``)", "   :header-rows: 1", "",
+             f"(``{command}``)", "   :header-rows: 1", "",
              "   * - guidance model", "     - max cross-track [m]", "     - final error [m]",
              "     - max \\|ψ − command\\| from 260 s [rad]",
              "     - the same, 60 s after course changes left out [rad]"]
@@ -99,10 +114,9 @@ def main(argv: list[str] | None = None) -> int:
                   f"     - {row['settled_heading_error_rad']:.3f}"]
     if not args.no_write:
         bench = ROOT / "docs" / "benchmarks"
-        write_text(bench / "ftc_robustness.rst", "\n".join(lines) + "\n")
-        write_text(bench / "ftc_robustness.json", json.dumps(
-            {"command": "python analysis/bench_ftc_robustness.py", "rows": rows},
-            indent=2) + "\n")
+        write_text(bench / f"{args.stem}.rst", "\n".join(lines) + "\n")
+        write_text(bench / f"{args.stem}.json", json.dumps(
+            {"command": command, "rows": rows}, indent=2) + "\n")
     print("\n".join(lines))
     return 0
 

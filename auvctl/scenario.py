@@ -45,6 +45,7 @@ Layout (every key but ``name``, ``vehicle``, ``duration`` and ``path.waypoints``
                                     # (auvctl.guidance.stepping)
     damping_scale = [1, 1, 1, 1, 1, 1]   # error of the guidance's model damping (1 = exact)
     added_mass_scale = [1, 1, 1, 1, 1, 1]   # error of its model added mass (1 = exact)
+    turn_adaptation_gain = 60.0     # fault-aware: adaptation of the planned turn (0: off)
     radius = 0.1                    # waypoint-steps: arrival radius [m]
 
     [simulation]
@@ -562,6 +563,9 @@ def parse_scenario(
         guidance_options["speed"] = gt.number("speed", positive=True)
     if gt.has("radius"):
         guidance_options["radius"] = gt.number("radius", positive=True)
+    if gt.has("turn_adaptation_gain"):
+        guidance_options["turn_adaptation_gain"] = gt.number("turn_adaptation_gain",
+                                                             nonnegative=True)
     gt.finish()
 
     st = top.table("simulation", {})

@@ -27,7 +27,8 @@ GUIDANCE_NAMES: tuple[str, ...] = ("path", "fault-aware", "position-first", "way
 def make_guidance(name: str, path: WaypointPath, vehicle: Vehicle, *,
                   damping_scale: ArrayLike | None = None,
                   added_mass_scale: ArrayLike | None = None, speed: float | None = None,
-                  k_theta: float = 0.5, radius: float | None = None
+                  k_theta: float = 0.5, radius: float | None = None,
+                  turn_adaptation_gain: float | None = None
                   ) -> FaultAwareGuidance | PositionFirstGuidance | WaypointSteps | None:
     """Build a guidance law by name (None for ``"path"``: the simulation's fast path).
 
@@ -52,6 +53,9 @@ def make_guidance(name: str, path: WaypointPath, vehicle: Vehicle, *,
         The controller's attitude gain [1/s] (``"fault-aware"``'s rate feed-forward).
     radius : float, optional
         Arrival radius of ``"waypoint-steps"`` [m] (:class:`WaypointSteps`).
+    turn_adaptation_gain : float, optional
+        ``"fault-aware"``: gain of the planned turn's adaptation (:class:`FaultAwareGuidance`;
+        its default unless given, 0: off).
 
     Raises
     ------
@@ -61,6 +65,9 @@ def make_guidance(name: str, path: WaypointPath, vehicle: Vehicle, *,
     """
     model_options = (damping_scale is not None or added_mass_scale is not None
                      or speed is not None)
+    if turn_adaptation_gain is not None and name != "fault-aware":
+        raise ParameterError(f"guidance {name!r} takes no turn_adaptation_gain (an option "
+                             "of 'fault-aware')")
     if radius is not None and name != "waypoint-steps":
         raise ParameterError(f"guidance {name!r} takes no radius (an option of "
                              "'waypoint-steps')")
@@ -82,6 +89,8 @@ def make_guidance(name: str, path: WaypointPath, vehicle: Vehicle, *,
             model = scale_added_mass(model, added_mass_scale)
         if name == "position-first":
             return PositionFirstGuidance(path, model, speed=speed)
-        return FaultAwareGuidance(path, model, speed=speed, k_theta=k_theta)
+        extra = ({} if turn_adaptation_gain is None
+                 else {"turn_adaptation_gain": turn_adaptation_gain})
+        return FaultAwareGuidance(path, model, speed=speed, k_theta=k_theta, **extra)
     raise ParameterError(f"unknown guidance {name!r}; expected one of "
                          f"{', '.join(GUIDANCE_NAMES)}")
