@@ -19,7 +19,9 @@ Results are printed and written to ``docs/benchmarks/ftc_bluerov2.json`` and
 
 Usage::
 
-    .venv/bin/python analysis/bench_ftc_bluerov2.py [--no-write]
+    .venv/bin/python analysis/bench_ftc_bluerov2.py [--no-write] [--strategies NAME ...]
+
+``--strategies`` re-runs only those strategies and keeps the other rows of the JSON file.
 """
 
 from __future__ import annotations
@@ -100,11 +102,23 @@ def main(argv: list[str] | None = None) -> int:
     """Run the table and write it (unless ``--no-write``)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--no-write", action="store_true", help="print only")
+    ap.add_argument("--strategies", nargs="+", choices=STRATEGY_NAMES, default=None,
+                    help="re-run only these (the other rows are read from the JSON file)")
     args = ap.parse_args(argv)
     vehicle = load_scenario("bluerov2-mission").vehicle
+    bench = ROOT / "docs" / "benchmarks"
+    kept = {}
+    if args.strategies is not None:
+        kept = {(r["fault_set"], r["strategy"]): r for r in json.loads(
+            (bench / "ftc_bluerov2.json").read_text())["rows"]}
+    names = vehicle.thruster_names
     rows = []
     for pair in coupled_pairs(vehicle):
         for strategy in STRATEGY_NAMES:
+            key = ("+".join(names[i] for i in pair), strategy)
+            if args.strategies is not None and strategy not in args.strategies:
+                rows.append(kept[key])
+                continue
             row = case(pair, strategy)
             rows.append(row)
             print(f"{row['fault_set']:6s} {strategy:20s} xte {row['max_cross_track_m']:.3f} m "
@@ -126,7 +140,6 @@ def main(argv: list[str] | None = None) -> int:
                   f"     - {_f(row['offset_cross_track_m'], '.3f')}",
                   f"     - {row['outcome']}"]
     if not args.no_write:
-        bench = ROOT / "docs" / "benchmarks"
         write_text(bench / "ftc_bluerov2.rst", "\n".join(lines) + "\n")
         write_text(bench / "ftc_bluerov2.json", json.dumps(
             {"command": "python analysis/bench_ftc_bluerov2.py", "rows": rows},
