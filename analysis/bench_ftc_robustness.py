@@ -10,8 +10,9 @@ course change of the path left out (264, 297 and 380 s).
 Results are printed and written to ``docs/benchmarks/ftc_robustness.json`` and
 ``docs/benchmarks/ftc_robustness.rst`` (a table that ``docs/fault_tolerance.rst``
 includes). Eleven 500 s runs, about a minute each on a loaded 2-core machine.
-``--turn-adaptation-gain 0 --stem ftc_robustness_before`` gives the table without the
-adaptation of the planned turn (``docs/benchmarks/ftc_robustness_before.*``).
+``--turn-adaptation-gain 60 --stem ftc_robustness_adapted`` gives the table with the
+adaptation of the planned turn switched on (``docs/benchmarks/ftc_robustness_adapted.*``;
+off in the strategy as shipped, see ``docs/fault_tolerance.rst``).
 
 Usage::
 

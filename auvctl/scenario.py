@@ -45,7 +45,7 @@ Layout (every key but ``name``, ``vehicle``, ``duration`` and ``path.waypoints``
                                     # (auvctl.guidance.stepping)
     damping_scale = [1, 1, 1, 1, 1, 1]   # error of the guidance's model damping (1 = exact)
     added_mass_scale = [1, 1, 1, 1, 1, 1]   # error of its model added mass (1 = exact)
-    turn_adaptation_gain = 60.0     # fault-aware: adaptation of the planned turn (0: off)
+    turn_adaptation_gain = 0.0      # fault-aware: adaptation of the planned turn (0: off)
     radius = 0.1                    # waypoint-steps: arrival radius [m]
 
     [simulation]

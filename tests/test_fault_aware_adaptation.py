@@ -39,7 +39,7 @@ def case2():
 
 def test_inside_the_dead_zone_the_plan_is_the_models(case2):
     sc, health = case2
-    g = FaultAwareGuidance(sc.path, sc.vehicle)
+    g = FaultAwareGuidance(sc.path, sc.vehicle, turn_adaptation_gain=60.0)
     fly_beside_the_path(g, sc.vehicle, health, 0.9 * ADAPTATION_DEADZONE)
     assert g._turn_gain == 1.0  # exactly: the model exact keeps Case 2 the same run
 
@@ -47,14 +47,14 @@ def test_inside_the_dead_zone_the_plan_is_the_models(case2):
 def test_outside_it_the_factor_moves_against_error_times_turn_rate(case2):
     sc, health = case2
     for offset in (0.3, -0.3):
-        g = FaultAwareGuidance(sc.path, sc.vehicle)
+        g = FaultAwareGuidance(sc.path, sc.vehicle, turn_adaptation_gain=60.0)
         rates = fly_beside_the_path(g, sc.vehicle, health, offset)
         turning = float(np.sum(rates))  # the plan turns one way after the fault
         assert abs(turning) > 0
         # k_dot = -gamma (y - dead zone) r_p: the sign of -offset * turn
         assert np.sign(g._turn_gain - 1.0) == -np.sign(offset * turning), offset
         assert 0.5 <= g._turn_gain <= 2.0
-    off = FaultAwareGuidance(sc.path, sc.vehicle, turn_adaptation_gain=0.0)
+    off = FaultAwareGuidance(sc.path, sc.vehicle)  # off by default
     fly_beside_the_path(off, sc.vehicle, health, 0.3)
     assert off._turn_gain == 1.0
 

@@ -462,8 +462,9 @@ class FaultAwareGuidance(PositionFirstGuidance):
         ``k_I`` [rad / (m s)] of the plan's correction (Notes).
     correction_limit : float, default 0.5
         Bound on that correction [rad].
-    turn_adaptation_gain : float, default 60
-        ``gamma`` [1 / (m rad)] of the planned turn's adaptation (Notes); 0 turns it off.
+    turn_adaptation_gain : float, default 0
+        ``gamma`` [1 / (m rad)] of the planned turn's adaptation (Notes); 0, the default,
+        turns it off.
 
     Notes
     -----
@@ -513,7 +514,12 @@ class FaultAwareGuidance(PositionFirstGuidance):
     whatever the model). On a straight leg ``r_p`` is zero and ``k`` does not move, so it
     does not turn the heading back from an offset of the command; with the model exact the
     error stays inside the dead zone and ``k`` stays 1 (Case 2 is the same run to the
-    last bit).
+    last bit). It is **off by default**: with ``gamma = 60`` the four damping corners that
+    change the yaw-to-sway ratio keep 0.08-0.09 m of cross-track instead of 0.24-0.66 m,
+    but the offset test of Case 2 drops from a median change of 0.122 to 0.099 rad (0.15
+    +- 0.05 required): the cross-track error an offset of the command causes in the turns
+    at 264 and 297 s adapts the plan too, and the plan then takes part of the offset back
+    (docs/fault_tolerance.rst, "Robustness").
 
     *Feed-forward*: the heading reference handed to the controller is ``psi_c + r_c /
     k_theta``, with ``r_c = r_p - k_I y_e - k_P y_e'`` the command's own rate (``r_p`` the
@@ -527,7 +533,7 @@ class FaultAwareGuidance(PositionFirstGuidance):
     def __init__(self, path: WaypointPath, model: Vehicle, *, speed: float | None = None,
                  k_theta: float = 0.5, cross_track_gain: float = 0.0,
                  cross_track_integral_gain: float = 0.06,
-                 correction_limit: float = 0.5, turn_adaptation_gain: float = 60.0) -> None:
+                 correction_limit: float = 0.5, turn_adaptation_gain: float = 0.0) -> None:
         for name, value in (("k_theta", k_theta), ("cross_track_gain", cross_track_gain),
                             ("cross_track_integral_gain", cross_track_integral_gain),
                             ("correction_limit", correction_limit),
