@@ -136,13 +136,15 @@ class PositionFirstGuidance:
 
     Notes
     -----
-    While steered, the commanded heading ``psi_c`` obeys the model's own turning dynamics
+    While steered, the heading reference ``psi_c`` (a prediction: with the position served
+    first no loop acts on it; :class:`FaultAwareGuidance` uses the same dynamics as the plan
+    of a heading it holds) obeys the model's own turning dynamics
     with the position held on the path: ``(I_z - N_rdot) r_dot + d_r(r) r = M(chi - psi_c)``
     with ``M(beta) = c . tau_h(beta) / (-c_N)`` the unbalanced coupled moment of steady
     motion at ``speed`` in body direction ``beta`` (:func:`moment_free_direction`), ``chi``
     the course of the reference's leg, ``d_r(r) = -(N_r + N_rr |r|)``. It settles at
     ``chi - beta*`` (no yaw moment needed); where the reference does not move horizontally
-    (a vertical leg, a hold, the end) ``M = 0`` and the command holds. This is the heading
+    (a vertical leg, a hold, the end) ``M = 0`` and the reference holds. This is the heading
     the remaining thrusters can sustain while the position loop keeps the vehicle on the
     path: it is the only yaw moment they can make without giving up position.
     """

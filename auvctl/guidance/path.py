@@ -20,7 +20,7 @@ The closed loop (:func:`auvctl.simulation.simulate`) asks guidance for nothing b
 :class:`Guidance` protocol: a pose reference at each control instant, given the measured state
 and the allocator's belief about the thrusters. :class:`WaypointPath` follows it (its reference
 depends on time only, so the loop evaluates it for the whole run at once); a guidance law that
-reacts to the state or to a thruster fault (a heading commanded so that the remaining
+reacts to the state or to a thruster fault (a heading chosen so that the remaining
 thrusters can push along the path, say) is any other object with the same two methods.
 """
 
