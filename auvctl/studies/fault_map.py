@@ -133,7 +133,8 @@ def run(out: Path, quick: bool = False,
               "only where the offset test shows that the strategy controls its heading in "
               "that fault set (its heading command raised by 0.15 rad from 60 s after the "
               "fault moves the heading by 0.15 +- 0.05 rad, median over the 70-190 s after, "
-              "with cross-track <= 0.3 m); otherwise 'heading not controlled'.")
+              "with cross-track <= 0.3 m); otherwise 'heading not controlled'. A strategy "
+              "that cannot act for a fault set refuses it: 'not applicable'.")
     gains = _gains_table()
     gains.save(out / "bluerov2_gains")
     result.tables.append(TableOut("bluerov2_gains", gains))
