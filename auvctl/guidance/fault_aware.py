@@ -517,7 +517,7 @@ class FaultAwareGuidance(PositionFirstGuidance):
     does not turn the heading back from an offset of the command; with the model exact the
     error stays inside the dead zone and ``k`` stays 1 (Case 2 is the same run to the
     last bit). It is **off by default**: with ``gamma = 60`` the four damping corners that
-    change the yaw-to-sway ratio keep 0.08-0.09 m of cross-track instead of 0.24-0.66 m,
+    change the yaw-to-sway ratio keep 0.09-0.12 m of cross-track instead of 0.24-0.66 m,
     but the offset test of Case 2 drops from a median change of 0.122 to 0.099 rad (0.15
     +- 0.05 required): the cross-track error an offset of the command causes in the turns
     at 264 and 297 s adapts the plan too, and the plan then takes part of the offset back
