@@ -194,9 +194,10 @@ def heading_command(result: SimulationResult, guidance: Any = None) -> NDArray[n
     A guidance that records its command (``command_history()``, as
     :class:`~auvctl.guidance.FaultAwareGuidance`: the command ``psi_c`` without the
     heading-rate feed-forward ``r_c / k_theta`` it adds to the reference handed to the
-    controller) gives that command, linearly interpolated between its control instants,
-    wherever it recorded one (its coupled health states); elsewhere, and for any other
-    guidance, the command is the heading reference the run recorded.
+    controller) gives that command wherever it recorded one (its coupled health states),
+    each recorded command held from its control instant for one control period, as the
+    loop holds it; elsewhere, and for any other guidance, the command is the heading
+    reference the run recorded.
 
     Parameters
     ----------
@@ -212,10 +213,16 @@ def heading_command(result: SimulationResult, guidance: Any = None) -> NDArray[n
     history = getattr(guidance, "command_history", None)
     hist = np.empty((0, 3)) if history is None else np.asarray(history(), float)
     if hist.shape[0] >= 1:
-        inside = (result.t >= hist[0, 0]) & (result.t <= hist[-1, 0])
-        # the command is continuous inside a coupled state; unwrap so that the
-        # interpolation does not cross the +-pi cut
-        command[inside] = np.interp(result.t[inside], hist[:, 0], np.unwrap(hist[:, 1]))
+        th = hist[:, 0]
+        # A sample is under the command recorded at the last control instant at or before
+        # it, if that instant is less than one control period back (the loop holds each
+        # reference for one period); after a gap in the history (a state the guidance did
+        # not steer) the recorded reference is the command.
+        period = float(np.median(np.diff(th))) if th.size >= 2 else 0.0
+        last = np.searchsorted(th, result.t + 1e-9, side="right") - 1
+        near = last >= 0
+        near[near] = (result.t[near] - th[last[near]]) < period * (1.0 - 1e-6) + 1e-9
+        command[near] = hist[last[near], 1]  # held, as the loop holds it
     return command
 
 

@@ -140,3 +140,33 @@ def test_outcome_and_summary_use_the_same_verdict():
     # (strategy, failed, not applicable, success rate, heading not controlled)
     assert [(r[1], r[3], r[4], r[5], r[6]) for r in t.rows] == [
         ("a", 0, 0, 1.0, 0), ("b", 0, 0, 0.0, 1), ("c", 0, 0, 0.0, 0), ("d", 0, 1, 0.0, 0)]
+
+
+def test_heading_command_is_the_guidance_history_where_it_steered():
+    from types import SimpleNamespace
+
+    from auvctl.success import heading_command, heading_deviation
+
+    t = np.arange(0.0, 10.001, 0.05)
+    ref = np.zeros((t.size, 6))
+    ref[:, 5] = 0.3  # what the reference handed to the controller says (with feed-forward)
+    eta = np.zeros((t.size, 6))
+    eta[:, 5] = 1.0
+    run = SimpleNamespace(t=t, eta=eta, eta_ref=ref,
+                          error=lambda: eta - ref)
+
+    class Steered:  # steered over 2-4 s and 7-8 s, command 1 rad near the +-pi cut too
+        def command_history(self):
+            ts = np.r_[np.arange(2.0, 4.001, 0.1), np.arange(7.0, 8.001, 0.1)]
+            return np.c_[ts, np.ones_like(ts), np.zeros_like(ts)]
+
+    c = heading_command(run, Steered())
+    # held one control period (0.1 s) after each recorded instant, as the loop holds it
+    steered = ((t >= 2.0) & (t < 4.099)) | ((t >= 7.0) & (t < 8.099))
+    assert np.all(c[steered] == 1.0) and np.all(c[~steered] == 0.3)  # the gap: the reference
+    assert heading_command(run) is not None and np.all(heading_command(run) == 0.3)
+    # judged from the command: 0 where steered, 0.7 elsewhere; from the reference: 0.7
+    assert heading_deviation(run, 2.0, c) == pytest.approx(0.7)
+    assert heading_deviation(run, 7.0, c) == pytest.approx(0.7)
+    inside = SimpleNamespace(t=t[steered], eta=eta[steered], eta_ref=ref[steered])
+    assert heading_deviation(inside, 0.0, c[steered]) == 0.0
