@@ -193,8 +193,9 @@ def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
                     text = "n.c."
                 if refused[i, j]:
                     text = "n.a."
+                # dark text on viridis' light end and on the blank of a missing value
                 ax.text(j, i, text, ha="center", va="center", fontsize=8,
-                        color="k" if shown[i, j] > -1.0 else "w")  # on viridis' light end
+                        color="w" if shown[i, j] <= -1.0 else "k")
         # One colour scale for the three metric panels (same map and limits).
         bar = fig.colorbar(im, ax=axes[2], fraction=0.08, pad=0.03)
         bar.set_ticks(range(-4, 2), labels=["1e-4", "1e-3", "0.01", "0.1", "1", "10"])
@@ -209,7 +210,7 @@ def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
                     code[i, j] = labels.index(row_outcome(r))
         axes[3].imshow(code, aspect="auto", vmin=-0.5, vmax=len(labels) - 0.5,
                        cmap=ListedColormap([_COLOURS[k] for k in labels]))
-        axes[3].set_title("outcome (auvctl.success)\nn.c.: heading not controlled, "
+        axes[3].set_title("outcome (auvctl.success)\nn.c.: heading not controlled\n"
                           "n.a.: strategy not applicable", fontsize=8)
         for (i, j), v in np.ndenumerate(code):
             axes[3].text(j, i, "" if np.isnan(v) else _SHORT[labels[int(v)]], ha="center",
