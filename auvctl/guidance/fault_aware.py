@@ -501,7 +501,8 @@ class FaultAwareGuidance(PositionFirstGuidance):
     acceleration, so the vehicle, heading held, can still move along one body direction;
     the command then holds. (Turning that direction towards the reference point instead,
     pure pursuit, was tried: it asks for heading changes of order 1 rad for position errors
-    of a few centimetres, and the BlueROV2 spun through 14 rad at rest.)
+    of a few centimetres: on the BlueROV2 with T1 and T2 lost the command jumped 2.6 rad
+    at rest, and with the yaw weight 30 the vehicle spun through 13 rad.)
 
     *Adapting the planned turn*: the plan's turn is as fast as the model's ratio of yaw
     to sway damping makes it (its time constant ``d_r |c_N| / g'``), and with that ratio
