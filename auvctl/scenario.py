@@ -46,6 +46,7 @@ Layout (every key but ``name``, ``vehicle``, ``duration`` and ``path.waypoints``
                                     # (auvctl.guidance.stepping)
     damping_scale = [1, 1, 1, 1, 1, 1]   # error of the guidance's model damping (1 = exact)
     added_mass_scale = [1, 1, 1, 1, 1, 1]   # error of its model added mass (1 = exact)
+    turn_adaptation_gain = 0.0      # fault-aware: adaptation of the planned turn (0: off)
     radius = 0.1                    # waypoint-steps: arrival radius [m]
 
     [simulation]
@@ -281,6 +282,38 @@ class Scenario:
             raise ParameterError(f"{self.file or self.name}: allocator: {exc}") from exc
         self.__dict__["_checked_allocator"] = alloc
 
+    def check_applies(self, guidance: Any, controller: Any) -> None:
+        """Refuse, before flying, a strategy that cannot act in a health state the run will
+        declare (with the fault schedule's own declarations, the paper's fault model).
+
+        A guidance or controller with a ``check_applies(health)`` method (the fault-aware
+        guidance, the reconfigurable LQR) is asked about the healthy state and the state
+        after each declared change; anything else applies everywhere. With a health
+        estimator of the caller's the states are not known in advance, and the guidance or
+        controller refuses when the estimate reaches one.
+
+        Parameters
+        ----------
+        guidance, controller : object or None
+
+        Raises
+        ------
+        NotApplicableError
+            Naming the strategy, the vehicle, the fault set and why.
+        """
+        checks = [getattr(part, "check_applies", None) for part in (guidance, controller)]
+        checks = [c for c in checks if c is not None]
+        if not checks:
+            return
+        from .health import OracleHealthEstimator
+
+        estimator = OracleHealthEstimator(self.faults)
+        states = [estimator.reset(self.vehicle, 0.0)]
+        states += [estimator.update(t, None) for t in estimator.change_times()]
+        for health in states:
+            for check in checks:
+                check(health)
+
     def run(
         self,
         allocator: Allocator | None = None,
@@ -312,6 +345,8 @@ class Scenario:
             kwargs["controller"] = self.make_controller(alloc)
         gains = None if kwargs.get("controller") is not None else self.gains
         guidance = kwargs.pop("guidance") if "guidance" in kwargs else self.make_guidance()
+        if kwargs.get("health_estimator") is None:
+            self.check_applies(guidance, kwargs.get("controller"))
         return simulate(
             self.vehicle, self.path if guidance is None else guidance, alloc,
             duration=self.duration, gains=gains,
@@ -543,6 +578,9 @@ def parse_scenario(
         guidance_options["speed"] = gt.number("speed", positive=True)
     if gt.has("radius"):
         guidance_options["radius"] = gt.number("radius", positive=True)
+    if gt.has("turn_adaptation_gain"):
+        guidance_options["turn_adaptation_gain"] = gt.number("turn_adaptation_gain",
+                                                             nonnegative=True)
     gt.finish()
 
     st = top.table("simulation", {})

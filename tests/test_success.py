@@ -127,9 +127,46 @@ def test_outcome_and_summary_use_the_same_verdict():
         {"fault_set": "T1", "strategy": "c", "allocator": "pinv", "status": "ok",
          "success": False, "path_kept": False, "heading_verdict": "not judged",
          "max_position_error_after_fault_m": 3.0, "final_position_error_m": 1.0},
+        {"fault_set": "T1", "strategy": "d", "allocator": "pinv",
+         "status": "not applicable", "success": False, "path_kept": None,
+         "heading_verdict": None, "max_position_error_after_fault_m": None,
+         "final_position_error_m": None},
     ]
-    assert [row_outcome(r) for r in rows] == ["pass", "heading not controlled", "fail: path"]
+    assert [row_outcome(r) for r in rows] == ["pass", "heading not controlled", "fail: path",
+                                              "not applicable"]
     t = summarize(rows)
     assert t.columns[1] == "strategy"
-    assert [(r[1], r[4], r[5]) for r in t.rows] == [("a", 1.0, 0), ("b", 0.0, 1),
-                                                    ("c", 0.0, 0)]
+    assert list(t.columns[3:6]) == ["failed", "not applicable", "success rate [-]"]
+    # (strategy, failed, not applicable, success rate, heading not controlled)
+    assert [(r[1], r[3], r[4], r[5], r[6]) for r in t.rows] == [
+        ("a", 0, 0, 1.0, 0), ("b", 0, 0, 0.0, 1), ("c", 0, 0, 0.0, 0), ("d", 0, 1, 0.0, 0)]
+
+
+def test_heading_command_is_the_guidance_history_where_it_steered():
+    from types import SimpleNamespace
+
+    from auvctl.success import heading_command, heading_deviation
+
+    t = np.arange(0.0, 10.001, 0.05)
+    ref = np.zeros((t.size, 6))
+    ref[:, 5] = 0.3  # what the reference handed to the controller says (with feed-forward)
+    eta = np.zeros((t.size, 6))
+    eta[:, 5] = 1.0
+    run = SimpleNamespace(t=t, eta=eta, eta_ref=ref,
+                          error=lambda: eta - ref)
+
+    class Steered:  # steered over 2-4 s and 7-8 s, command 1 rad near the +-pi cut too
+        def command_history(self):
+            ts = np.r_[np.arange(2.0, 4.001, 0.1), np.arange(7.0, 8.001, 0.1)]
+            return np.c_[ts, np.ones_like(ts), np.zeros_like(ts)]
+
+    c = heading_command(run, Steered())
+    # held one control period (0.1 s) after each recorded instant, as the loop holds it
+    steered = ((t >= 2.0) & (t < 4.099)) | ((t >= 7.0) & (t < 8.099))
+    assert np.all(c[steered] == 1.0) and np.all(c[~steered] == 0.3)  # the gap: the reference
+    assert heading_command(run) is not None and np.all(heading_command(run) == 0.3)
+    # judged from the command: 0 where steered, 0.7 elsewhere; from the reference: 0.7
+    assert heading_deviation(run, 2.0, c) == pytest.approx(0.7)
+    assert heading_deviation(run, 7.0, c) == pytest.approx(0.7)
+    inside = SimpleNamespace(t=t[steered], eta=eta[steered], eta_ref=ref[steered])
+    assert heading_deviation(inside, 0.0, c[steered]) == 0.0

@@ -56,9 +56,12 @@ Two strategies are built on this (:mod:`auvctl.strategy`):
 When the working thrusters make ``X, Y, N`` independently (no fault, or one horizontal
 fault on the paper's AUV) the guidance returns the path's reference unchanged, so a run
 without faults is the same run to the last bit. With fewer than two independent horizontal
-DOFs nothing can be steered and the path's reference is returned too (the allocator reports
-the lost DOFs). The reconfiguration is chosen from the health *estimate* at each control
-instant (the one the allocator uses), so it starts when a fault is declared.
+DOFs the position-first guidance returns the path's reference too (the allocator reports
+the lost DOFs); the fault-aware guidance refuses such a state, and one without any yaw
+moment or any horizontal force, with :class:`~auvctl.exceptions.NotApplicableError`
+(:func:`heading_authority_refusal`). The reconfiguration is chosen from the health
+*estimate* at each control instant (the one the allocator uses), so it starts when a fault
+is declared.
 
 Position reference: the path's time-parameterised point, as for :class:`WaypointPath`.
 
@@ -72,136 +75,41 @@ crab/drift angle ``beta``); Rauber et al., Eq. 23 (the T2/T3 configuration).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._linalg import range_and_left_null
-from ..exceptions import InputError, ParameterError
+from ..exceptions import InputError, NotApplicableError, ParameterError
 from ..health import ThrusterHealth
 from ..kinematics import wrap_angle
 from ..params import Vehicle
 from ..vehicle import configuration_matrix, coriolis_from_mass, damping_matrix, mass_matrix
+from .coupling import (
+    H_ROWS,
+    HorizontalCoupling,
+    heading_authority_refusal,
+    horizontal_coupling,
+    moment_free_direction,
+)
 from .path import WaypointPath
 
 __all__ = ["FaultAwareGuidance", "PositionFirstGuidance", "HorizontalCoupling",
-           "horizontal_coupling", "moment_free_direction", "scale_damping",
+           "horizontal_coupling", "heading_authority_refusal", "moment_free_direction",
+           "scale_damping",
            "scale_added_mass", "signed_cross_track"]
 
-_H = [0, 1, 5]  # rows X, Y, N of tau
+_H = H_ROWS  # rows X, Y, N of tau
 
 #: Distance to the reference point [m] within which the pure-pursuit heading (used when yaw
 #: is independent of the forces) is held instead of recomputed: the direction to a point
 #: the vehicle sits on is undefined.
 PURSUIT_DEADBAND = 0.02
 
-
-@dataclass(frozen=True)
-class HorizontalCoupling:
-    """How the working thrusters constrain the horizontal plane.
-
-    Attributes
-    ----------
-    rank : int
-        Rank of the ``X, Y, N`` rows of the working thrusters' ``B`` (3: independent).
-    c : (3,) ndarray or None
-        For rank 2, the unit left null vector: every achievable ``(X, Y, N)`` has
-        ``c . (X, Y, N) = 0``; None otherwise.
-    push_direction : float or None
-        For rank 2 with ``c_N != 0``: body angle [rad] of the horizontal force the thrusters
-        make with no yaw moment (``c_X X + c_Y Y = 0``); None otherwise.
-    """
-
-    rank: int
-    c: NDArray[np.float64] | None
-    push_direction: float | None
-
-
-def horizontal_coupling(B: NDArray[np.float64], working: ArrayLike) -> HorizontalCoupling:
-    """The coupling of ``X, Y, N`` left by the working thrusters.
-
-    Parameters
-    ----------
-    B : (6, m) ndarray
-        Configuration matrix.
-    working : (m,) bool array_like
-        Thrusters that can deliver thrust.
-
-    Returns
-    -------
-    HorizontalCoupling
-    """
-    Bh = np.asarray(B, float)[_H][:, np.asarray(working, bool)]
-    if Bh.size == 0 or not np.any(Bh):
-        return HorizontalCoupling(0, None, None)
-    span, left = range_and_left_null(Bh)
-    rank = span.shape[1]
-    if rank != 2:
-        return HorizontalCoupling(rank, None, None)
-    c = left[:, 0]
-    c = c / np.linalg.norm(c) * (1.0 if c[2] <= 0 else -1.0)
-    push = None
-    if abs(c[2]) > 1e-9:
-        push = math.atan2(-c[0], c[1])  # N = 0 needs (X, Y) along (c_Y, -c_X)
-    return HorizontalCoupling(rank, c, push)
-
-
-def moment_free_direction(vehicle: Vehicle, c: NDArray[np.float64], speed: float,
-                          n_grid: int = 721) -> list[tuple[float, float]]:
-    """Body directions of steady motion whose required force the coupling allows.
-
-    Solves ``g(beta) = c . tau_h(beta) = 0`` with ``tau(beta) = C(nu) nu + D(nu) nu`` at
-    ``nu = speed (cos beta, sin beta, 0, 0, 0, 0)`` (sign changes on a grid, refined by
-    bisection to 1e-12 rad).
-
-    Parameters
-    ----------
-    vehicle : Vehicle
-        The model (mass, added mass, damping).
-    c : (3,) ndarray
-        Left null vector of the ``X, Y, N`` rows (:func:`horizontal_coupling`).
-    speed : float
-        Speed through the water [m/s], > 0.
-    n_grid : int, default 721
-        Grid points on ``[-pi, pi]``.
-
-    Returns
-    -------
-    list of (beta, slope)
-        Each root ``beta`` [rad] with ``slope = d g / d beta`` [N / rad]. With ``c_N < 0``
-        (the convention of :func:`horizontal_coupling`) a root with ``slope > 0`` is one
-        where a heading error is opposed by the coupled yaw moment.
-    """
-    M = mass_matrix(vehicle)
-
-    def g(beta: float) -> float:
-        nu = speed * np.array([math.cos(beta), math.sin(beta), 0.0, 0.0, 0.0, 0.0])
-        tau = coriolis_from_mass(M, nu) @ nu + damping_matrix(vehicle, nu) @ nu
-        return float(c @ tau[_H])
-
-    grid = np.linspace(-math.pi, math.pi, n_grid)
-    vals = np.array([g(b) for b in grid])
-    roots = []
-    for i in range(n_grid - 1):
-        a, b = grid[i], grid[i + 1]
-        fa, fb = vals[i], vals[i + 1]
-        if fa == 0.0:
-            roots.append(a)
-            continue
-        if fa * fb < 0:
-            for _ in range(60):
-                mid = 0.5 * (a + b)
-                fm = g(mid)
-                if fa * fm <= 0:
-                    b, fb = mid, fm
-                else:
-                    a, fa = mid, fm
-                if b - a < 1e-12:
-                    break
-            roots.append(0.5 * (a + b))
-    h = 1e-6
-    return [(float(wrap_angle(r)), (g(r + h) - g(r - h)) / (2 * h)) for r in roots]
+#: Dead zone of the planned turn's adaptation [m]: cross-track errors below it do not
+#: adapt the plan. The fault-free Case 1 cuts its corners by 0.035 m, always to the inside
+#: of the turn, so a cross-track error of that size is correlated with the turn rate
+#: whatever the model; 0.05 m leaves it out.
+ADAPTATION_DEADZONE = 0.05
 
 
 class PositionFirstGuidance:
@@ -228,13 +136,15 @@ class PositionFirstGuidance:
 
     Notes
     -----
-    While steered, the commanded heading ``psi_c`` obeys the model's own turning dynamics
+    While steered, the heading reference ``psi_c`` (a prediction: with the position served
+    first no loop acts on it; :class:`FaultAwareGuidance` uses the same dynamics as the plan
+    of a heading it holds) obeys the model's own turning dynamics
     with the position held on the path: ``(I_z - N_rdot) r_dot + d_r(r) r = M(chi - psi_c)``
     with ``M(beta) = c . tau_h(beta) / (-c_N)`` the unbalanced coupled moment of steady
     motion at ``speed`` in body direction ``beta`` (:func:`moment_free_direction`), ``chi``
     the course of the reference's leg, ``d_r(r) = -(N_r + N_rr |r|)``. It settles at
     ``chi - beta*`` (no yaw moment needed); where the reference does not move horizontally
-    (a vertical leg, a hold, the end) ``M = 0`` and the command holds. This is the heading
+    (a vertical leg, a hold, the end) ``M = 0`` and the reference holds. This is the heading
     the remaining thrusters can sustain while the position loop keeps the vehicle on the
     path: it is the only yaw moment they can make without giving up position.
     """
@@ -253,7 +163,7 @@ class PositionFirstGuidance:
                                  f"[m/s], got {speed!r}")
         healthy = horizontal_coupling(self.B, np.ones(model.n_thrusters, bool))
         if healthy.rank < 2:
-            raise ParameterError(
+            raise NotApplicableError(
                 f"{self.label} guidance does not apply to {model.name!r}: with every thruster "
                 f"working its thrusters make only {healthy.rank} independent horizontal "
                 "DOF(s) of X, Y, N; at least 2 are needed to steer")
@@ -289,6 +199,8 @@ class PositionFirstGuidance:
         self._r_cmd = 0.0
         self._t_prev = float(t0)
         self._course: float | None = None
+        #: Factor on the model's coupled moment in the planned turn (1: the model's own).
+        self._turn_gain = 1.0
         #: ``"path"`` (the path's heading) or ``"steered"`` (commanded from the coupling).
         self.mode = "path"
 
@@ -418,7 +330,7 @@ class PositionFirstGuidance:
         h = dt / n_sub
         psi, r = self._psi_cmd, self._r_cmd
         for _ in range(n_sub):
-            Mz = self.coupled_moment(hc.c, chi - psi, self.speed)
+            Mz = self._turn_gain * self.coupled_moment(hc.c, chi - psi, self.speed)
             r = (self._Iz * r + h * Mz) / (self._Iz + h * (self._Nr + self._Nrr * abs(r)))
             psi += h * r
         self._psi_cmd, self._r_cmd = float(psi), float(r)
@@ -552,6 +464,9 @@ class FaultAwareGuidance(PositionFirstGuidance):
         ``k_I`` [rad / (m s)] of the plan's correction (Notes).
     correction_limit : float, default 0.5
         Bound on that correction [rad].
+    turn_adaptation_gain : float, default 0
+        ``gamma`` [1 / (m rad)] of the planned turn's adaptation (Notes); 0, the default,
+        turns it off.
 
     Notes
     -----
@@ -580,7 +495,34 @@ class FaultAwareGuidance(PositionFirstGuidance):
     the vehicle's present ``J``, ``psi_c = psi + J / (c_N d_r)`` with ``e`` the body-frame
     offset from the reference point. ``J`` is conserved by the thrusters, so this command
     is constant while the vehicle moves to it, and the position error can go to zero. The
-    plan continues from it when the reference moves again.
+    plan continues from it when the reference moves again. A model without linear yaw
+    damping (``d_r = 0``: the BlueROV2's yaw damping is purely quadratic) has no such
+    ``J``: near rest its damping vanishes and the coupling only constrains the
+    acceleration, so the vehicle, heading held, can still move along one body direction;
+    the command then holds. (Turning that direction towards the reference point instead,
+    pure pursuit, was tried: it asks for heading changes of order 1 rad for position errors
+    of a few centimetres: on the BlueROV2 with T1 and T2 lost the command jumped 2.6 rad
+    at rest, and with the yaw weight 30 the vehicle spun through 13 rad.)
+
+    *Adapting the planned turn*: the plan's turn is as fast as the model's ratio of yaw
+    to sway damping makes it (its time constant ``d_r |c_N| / g'``), and with that ratio
+    30 % off the planned heading turns 30-45 % too slowly or too fast after a change of
+    course; the heading loop holds the wrong plan and the vehicle crabs off the path faster
+    than ``delta`` corrects it. The plan's coupled moment is therefore scaled by a factor
+    ``k`` (1 at the start, bounded to [0.5, 2]) adapted from the measured cross-track error
+    while the plan turns, a gradient (MIT) rule: ``k_dot = -gamma y_dz r_p``, with ``r_p``
+    the plan's turn rate (a faster turn moves the heading by ``r_p`` per unit of ``k``, and
+    a heading increment increases ``y_e``'s rate) and ``y_dz`` the cross-track error less a
+    dead zone of :data:`ADAPTATION_DEADZONE` (corners are cut to the inside of the turn
+    whatever the model). On a straight leg ``r_p`` is zero and ``k`` does not move, so it
+    does not turn the heading back from an offset of the command; with the model exact the
+    error stays inside the dead zone and ``k`` stays 1 (Case 2 is the same run to the
+    last bit). It is **off by default**: with ``gamma = 60`` the four damping corners that
+    change the yaw-to-sway ratio keep 0.09-0.12 m of cross-track instead of 0.24-0.66 m,
+    but the offset test of Case 2 drops from a median change of 0.122 to 0.099 rad (0.15
+    +- 0.05 required): the cross-track error an offset of the command causes in the turns
+    at 264 and 297 s adapts the plan too, and the plan then takes part of the offset back
+    (docs/fault_tolerance.rst, "Robustness").
 
     *Feed-forward*: the heading reference handed to the controller is ``psi_c + r_c /
     k_theta``, with ``r_c = r_p - k_I y_e - k_P y_e'`` the command's own rate (``r_p`` the
@@ -594,10 +536,11 @@ class FaultAwareGuidance(PositionFirstGuidance):
     def __init__(self, path: WaypointPath, model: Vehicle, *, speed: float | None = None,
                  k_theta: float = 0.5, cross_track_gain: float = 0.0,
                  cross_track_integral_gain: float = 0.06,
-                 correction_limit: float = 0.5) -> None:
+                 correction_limit: float = 0.5, turn_adaptation_gain: float = 0.0) -> None:
         for name, value in (("k_theta", k_theta), ("cross_track_gain", cross_track_gain),
                             ("cross_track_integral_gain", cross_track_integral_gain),
-                            ("correction_limit", correction_limit)):
+                            ("correction_limit", correction_limit),
+                            ("turn_adaptation_gain", turn_adaptation_gain)):
             if (isinstance(value, bool) or not isinstance(value, int | float)
                     or not math.isfinite(value) or value < 0 or (name == "k_theta" and value == 0)):
                 raise ParameterError(f"fault-aware guidance: {name}: expected a non-negative "
@@ -606,13 +549,39 @@ class FaultAwareGuidance(PositionFirstGuidance):
         self.k_p = float(cross_track_gain)
         self.k_i = float(cross_track_integral_gain)
         self.delta_max = float(correction_limit)
+        self.gamma = float(turn_adaptation_gain)
         super().__init__(path, model, speed=speed)
         lin = -np.asarray(model.linear_damping, float)
         self._d = lin[_H]
         self._m = np.diag(self._M)[_H]
 
+    def check_applies(self, health: ThrusterHealth) -> None:
+        """Refuse a health state in which the strategy cannot act
+        (:func:`heading_authority_refusal`).
+
+        Parameters
+        ----------
+        health : ThrusterHealth
+            A health estimate (the guidance checks each one it is given, once).
+
+        Raises
+        ------
+        NotApplicableError
+            Naming the vehicle, the fault set and why.
+        """
+        key = health.working.tobytes()
+        if key in self._applies:
+            return
+        reason = heading_authority_refusal(self.B, health.working)
+        if reason is not None:
+            raise NotApplicableError(
+                f"strategy {self.label!r} does not apply to {self.model.name!r} with "
+                f"{health.describe(self.model.thruster_names)}: {reason}")
+        self._applies.add(key)
+
     def reset(self, vehicle: Vehicle, t0: float) -> None:
         """Start a run: forget the command, its correction and its history."""
+        self._applies: set[bytes] = getattr(self, "_applies", set())
         super().reset(vehicle, t0)
         self._delta = 0.0
         self._tc_prev = float(t0)
@@ -661,7 +630,13 @@ class FaultAwareGuidance(PositionFirstGuidance):
         -------
         (6,) ndarray
             ``[x_r, y_r, z_r, 0, 0, psi_c + r_c / k_theta]`` [m, rad].
+
+        Raises
+        ------
+        NotApplicableError
+            For a health estimate in which the strategy cannot act (:meth:`check_applies`).
         """
+        self.check_applies(health)
         hc, roots = self.coupling(health)
         if hc.rank != 2 or not roots or abs(hc.c[2]) <= 1e-9:
             self._delta = 0.0
@@ -670,7 +645,13 @@ class FaultAwareGuidance(PositionFirstGuidance):
         dt = max(0.0, t - self._tc_prev)
         self._tc_prev = float(t)
         ref = super().reference(t, eta, nu, health)  # the plan psi_p (and its rate)
-        if self.leg_course(t) is None:
+        if self.leg_course(t) is None and not self._d[2] > 0:
+            # No linear yaw damping (the BlueROV2's is purely quadratic): no J to trade at
+            # rest, any heading is moment-free there and the command holds (class Notes).
+            psi_c = float(ref[5]) + self._delta
+            self._r_cmd = 0.0
+            r_c = 0.0
+        elif self.leg_course(t) is None:
             psi_c = self.rest_heading(hc.c, eta, nu, ref)
             self._psi_cmd = psi_c - self._delta  # the plan continues from here
             self._r_cmd = 0.0
@@ -687,6 +668,9 @@ class FaultAwareGuidance(PositionFirstGuidance):
                 y_dot = -math.sin(leg) * vn + math.cos(leg) * ve
                 self._delta = min(self.delta_max,
                                   max(-self.delta_max, self._delta - dt * self.k_i * y_e))
+                y_dz = math.copysign(max(0.0, abs(y_e) - ADAPTATION_DEADZONE), y_e)
+                self._turn_gain = min(2.0, max(0.5, self._turn_gain
+                                               - dt * self.gamma * y_dz * self._r_cmd))
             psi_c = float(ref[5]) + self._delta - self.k_p * y_e
             r_c = self._r_cmd - self.k_i * y_e - self.k_p * y_dot
         self._hist.append((float(t), psi_c, r_c))

@@ -8,6 +8,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..envelopes import PaperEnvelope
+from ..kinematics import wrap_angle
 from ..simulation.result import SimulationResult
 from ..success import CROSS_TRACK_M, OUTCOMES, row_outcome
 from ._style import THRUSTER_COLORS, style
@@ -22,16 +23,21 @@ _SETTLED_BAND_RAD = 0.08
 
 
 def heading_profile_plot(runs: Mapping[str, SimulationResult], fault_time: float | None = None,
-                         fig: plt.Figure | None = None) -> plt.Figure:
+                         fig: plt.Figure | None = None,
+                         commands: Mapping[str, np.ndarray] | None = None) -> plt.Figure:
     """Heading against its command, and the cross-track error, for one or more runs.
 
     Parameters
     ----------
     runs : mapping of str to SimulationResult
-        Label -> run; the first one's command is drawn dashed, every run's heading solid.
+        Label -> run; every run's heading solid, its command dashed.
     fault_time : float, optional
         Time from which the horizontal plane is under-actuated [s] (a vertical line).
     fig : matplotlib.figure.Figure, optional
+    commands : mapping of str to (K,) ndarray, optional
+        Label -> the strategy's heading command at each sample of that run [rad]
+        (:func:`auvctl.success.heading_command`); the run's recorded heading reference
+        for a label not in it.
 
     Returns
     -------
@@ -43,10 +49,12 @@ def heading_profile_plot(runs: Mapping[str, SimulationResult], fault_time: float
         ax1, ax2, ax3 = fig.subplots(3, 1, sharex=True)
         for i, (label, r) in enumerate(runs.items()):
             color = THRUSTER_COLORS[i % len(THRUSTER_COLORS)]
+            cmd = (commands or {}).get(label)
+            cmd = r.eta_ref[:, 5] if cmd is None else np.asarray(cmd, dtype=float)
             ax1.plot(r.t, np.unwrap(r.eta[:, 5]), color=color, label=f"{label}: heading")
-            ax1.plot(r.t, np.unwrap(r.eta_ref[:, 5]), color=color, ls="--", lw=1.0,
+            ax1.plot(r.t, np.unwrap(cmd), color=color, ls="--", lw=1.0,
                      label=f"{label}: command")
-            ax2.plot(r.t, r.error()[:, 5], color=color, label=label)
+            ax2.plot(r.t, wrap_angle(r.eta[:, 5] - cmd), color=color, label=label)
             ax3.plot(r.t, r.cross_track_error(), color=color, label=label)
         for ax in (ax1, ax2, ax3):
             if fault_time is not None:
@@ -133,11 +141,13 @@ def sweep_tradeoff_plot(rows: Sequence[Mapping], envelope: PaperEnvelope,
 #: (Okabe-Ito: blue pass, orange and sky for the heading, vermillion for the path), and
 #: the text colour that reads on it.
 _COLOURS = {"pass": "#0072B2", "heading not controlled": "#E69F00",
-            "fail: heading": "#56B4E9", "fail: path": "#D55E00", "error": "#999999"}
+            "fail: heading": "#56B4E9", "fail: path": "#D55E00",
+            "not applicable": "#F0F0F0", "error": "#999999"}
 _TEXT_ON = {"pass": "white", "heading not controlled": "black", "fail: heading": "black",
-            "fail: path": "white", "error": "black"}
+            "fail: path": "white", "not applicable": "black", "error": "black"}
 _SHORT = {"pass": "pass", "heading not controlled": "n.c.",
-          "fail: heading": "heading", "fail: path": "path", "error": "error"}
+          "fail: heading": "heading", "fail: path": "path", "not applicable": "n.a.",
+          "error": "error"}
 #: Colour of an outcome the criterion adds later (light grey, black text), until it gets one.
 _OTHER = "#DDDDDD"
 
@@ -179,9 +189,11 @@ def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
         for ax, (key, label) in zip(axes[:3], metrics, strict=True):
             data = np.full((len(sets), len(strategies)), np.nan)
             uncontrolled = np.zeros(data.shape, bool)
+            refused = np.zeros(data.shape, bool)
             for i, fs in enumerate(sets):
                 for j, s in enumerate(strategies):
                     r = index.get((fs, s))
+                    refused[i, j] = r is not None and r.get("status") == "not applicable"
                     if r is not None and r.get("status") == "ok" and r.get(key) is not None:
                         data[i, j] = r[key]
                         uncontrolled[i, j] = (key == "max_heading_deviation_rad" and
@@ -198,6 +210,9 @@ def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
                     text = "--" if np.isnan(v) else (f"{v:.2g}" if v >= 0.01 else "<0.01")
                 if uncontrolled[i, j]:
                     text = "n.c."
+                if refused[i, j]:
+                    text = "n.a."
+                # dark text on viridis' light end and on the blank of a missing value
                 ax.text(j, i, text, ha="center", va="center", fontsize=8,
                         color="w" if shown[i, j] <= -1.0 else "k")  # black on light cells, blank
         # One colour scale for the three metric panels (same map and limits).
@@ -214,8 +229,8 @@ def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
                     code[i, j] = labels.index(row_outcome(r))
         axes[3].imshow(code, aspect="auto", vmin=-0.5, vmax=len(labels) - 0.5,
                        cmap=ListedColormap([_COLOURS.get(k, _OTHER) for k in labels]))
-        axes[3].set_title("outcome (auvctl.success)\nn.c.: heading not controlled",
-                          fontsize=8)
+        axes[3].set_title("outcome (auvctl.success)\nn.c.: heading not controlled\n"
+                          "n.a.: strategy not applicable", fontsize=8)
         for (i, j), v in np.ndenumerate(code):
             if np.isnan(v):
                 axes[3].text(j, i, "not run", ha="center", va="center", fontsize=8)

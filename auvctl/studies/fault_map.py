@@ -61,7 +61,7 @@ def map_table(rows: list[dict], strategies: list[str], caption: str) -> Table:
             if r is None:
                 continue
             if r["status"] != "ok":
-                table.add_row([fs, s, None, None, None, None, None, "error"])
+                table.add_row([fs, s, None, None, None, None, None, row_outcome(r)])
                 continue
             table.add_row([fs, s, r["max_cross_track_m"], r["final_position_error_m"],
                            r.get("finish_time_s"), r.get("offset_heading_change_rad"),
@@ -173,7 +173,8 @@ def run(out: Path, quick: bool = False,
               "only where the offset test shows that the strategy controls its heading in "
               "that fault set (its heading command raised by 0.15 rad from 60 s after the "
               "fault moves the heading by 0.15 +- 0.05 rad, median over the 70-190 s after, "
-              "with cross-track <= 0.3 m); otherwise 'heading not controlled'.")
+              "with cross-track <= 0.3 m); otherwise 'heading not controlled'. A strategy "
+              "that cannot act for a fault set refuses it: 'not applicable'.")
     gains = _gains_table()
     gains.save(out / "bluerov2_gains")
     result.tables.append(TableOut("bluerov2_gains", gains))
@@ -229,7 +230,7 @@ def run(out: Path, quick: bool = False,
             f"Fault-tolerance map, {vehicle}: outcomes of the {n_sets} fault set"
             f"{'s' * (n_sets != 1)} per strategy{path}", outcome_tally(table, strategies),
             f"{name}_heatmap"))
-        failed = [r for r in rows if r["status"] != "ok"]
+        failed = [r for r in rows if r["status"] not in ("ok", "not applicable")]
         if failed:
             result.intro += (f" {vehicle}: {len(failed)} runs stopped with an error (listed "
                              "in the table as 'error').")
