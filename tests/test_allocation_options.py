@@ -41,7 +41,7 @@ def test_every_constructor_option_has_a_type():
     ("qp", {"regularization": "half"}, r"expected 'null' or 'full'"),
     ("mls", {"max_iter": 2.5}, r"max_iter: expected a whole number"),
     ("pinv", {"weights": "ones"}, r"expected a list of numbers"),
-    ("prioritized-qp", {"levels": ["Z", "X"]}, r"levels: expected a list of levels"),
+    ("prioritized-qp", {"levels": ["Z", "X"]}, r"levels: expected a list of lists"),
     ("pinv", {"saturation": "scale"}, r"fixes option"),
     ("pinv2", {}, r"unknown allocator 'pinv2'"),
 ])

@@ -103,7 +103,7 @@ OPTION_TYPES: Mapping[str, OptionType] = MappingProxyType({
                                  lambda v: _number(v) or _numbers(v),
                                  {"type": ["number", "array"], "items": {"type": "number"}}),
     "rate_limit": _BOOL,
-    "levels": OptionType("a list of levels, each a list of row names or numbers", _levels,
+    "levels": OptionType("a list of lists of row names or numbers (a list a level)", _levels,
                          {"type": "array", "items": {"type": "array", "items": {
                              "type": ["string", "integer"]}}}),
 })
