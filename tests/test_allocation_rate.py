@@ -89,8 +89,12 @@ def test_unreachable_previous_thrust_is_a_reported_fallback():
 
 
 def test_bad_rate_limit_input():
-    for bad in (0.0, -0.1, float("nan"), "0.1", True, None):
+    for bad in (0.0, -0.1, float("nan"), None):
         with pytest.raises(InputError, match=r"period \[s\]: expected a positive control"):
+            make_allocator("sls-rate", PAPER, period=bad)
+    for bad in ("0.1", True):  # not a number: refused by the options' type, at the door
+        with pytest.raises(InputError, match=r"period: expected a number \(an option of "
+                                             r"allocator 'sls-rate'\)"):
             make_allocator("sls-rate", PAPER, period=bad)
     assert make_allocator("sls-rate", PAPER, period=np.int64(1)).period == 1.0
     alloc = make_allocator("dynamic", PAPER)

@@ -14,6 +14,7 @@ The same table gives the JSON Schema of the ``[allocator]`` table (``auvctl sche
 from __future__ import annotations
 
 import copy
+import numbers
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -29,7 +30,8 @@ __all__ = ["AllocatorOptions", "OptionType", "OPTION_TYPES", "read_allocator_opt
 
 
 def _number(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
+    # Python's and NumPy's real numbers (np.int64, np.float64), not booleans.
+    return isinstance(v, numbers.Real) and not isinstance(v, bool | np.bool_)
 
 
 def _numbers(v: Any) -> bool:
@@ -92,8 +94,8 @@ OPTION_TYPES: Mapping[str, OptionType] = MappingProxyType({
     "retry_options": _TABLE,
     "settings": _DAQP,
     "polish": _BOOL,
-    "max_iter": OptionType("a whole number", lambda v: isinstance(v, int)
-                           and not isinstance(v, bool), {"type": "integer"}),
+    "max_iter": OptionType("a whole number", lambda v: isinstance(v, numbers.Integral)
+                           and not isinstance(v, bool | np.bool_), {"type": "integer"}),
     "tol": _NUMBER,
     "airmode": _STRING,
     "priority": OptionType("a list of row names", _names,
@@ -172,7 +174,8 @@ class AllocatorOptions(Mapping[str, Any]):
                 raise InputError(f"{dot}{key}: not an option of allocator {method!r}; "
                                  + takes)
             kind = OPTION_TYPES[key]
-            if not kind.check(value):
+            # None (from Python; a file has none) asks for the constructor's default.
+            if value is not None and not kind.check(value):
                 raise InputError(f"{dot}{key}: expected {kind.expected} (an option of "
                                  f"allocator {method!r}), got {value!r}")
         return cls(method, given)
