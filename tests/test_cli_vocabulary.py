@@ -16,7 +16,7 @@ def run(capsys, argv, code=0):
 
 @pytest.mark.parametrize(("argv", "closest"), [
     (["simulate", "paper-cse2"], "closest: 'paper-case2', 'paper-case1', 'paper-case2-ftc'"),
-    (["info", "--vehicle", "bluerov"], "closest: 'bluerov2-heavy', 'paper-auv'"),
+    (["info", "--vehicle", "bluerov"], "closest: 'bluerov2-heavy', 'bluerov2-heavy-t200', 'paper-auv'"),
     (["campaign", "horizontal-fault"], "closest: 'horizontal-faults'"),
     (["allocate", "--tau", "1", "0", "0", "0", "0", "0", "--method", "pinv-scale"],
      "unknown method 'pinv-scale'; closest: 'pinv-scaled', 'pinv', "),
