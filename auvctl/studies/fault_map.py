@@ -221,7 +221,7 @@ def run(out: Path, quick: bool = False,
         table.save(out / f"{name}_table")
         result.tables.append(TableOut(f"{name}_table", table))
         bounds = camp.runs[0].success if len(camp) else {}
-        path = (f" (path: cross-track <= {bounds['max_cross_track']:g} m, final error <= "
+        path = (f" (path: cross-track ≤ {bounds['max_cross_track']:g} m, final error ≤ "
                 f"{bounds['final_error']:g} m)"
                 if bounds.get("max_cross_track") is not None and "final_error" in bounds
                 else "")
