@@ -213,6 +213,8 @@ def test_summary_outcomes_are_the_study_tables_words(report):
     # Every strategy row of the summary says what the criterion table says (its outcome
     # column, read again from the CSV), in the criterion's words; the map's counts add up to
     # its table, outcome by outcome; the sweep's counts are its "inside" columns.
+    import html
+
     from auvctl.studies import outcome_words
     from auvctl.success import OUTCOMES
 
@@ -227,7 +229,7 @@ def test_summary_outcomes_are_the_study_tables_words(report):
         assert o.verdict == outcome_words(row["outcome"])
         assert o.good == (row["outcome"] == "pass")
         assert f"cross-track {float(row['max cross-track [m]']):.3g} m" in o.ours
-        assert o.verdict in page and o.why.replace("'", "&#x27;") in page
+        assert html.escape(o.verdict) in page and html.escape(o.why) in page
     # The words cover every outcome and never repeat (one vocabulary).
     assert len({outcome_words(x) for x in OUTCOMES}) == len(OUTCOMES)
     fm = results["fault_map"]
@@ -245,7 +247,7 @@ def test_summary_outcomes_are_the_study_tables_words(report):
                     assert n == n_sets - len(mine)
                 else:
                     assert n == sum(outcome_words(x) + " [count]" == col for x in mine)
-        assert t.title in page
+        assert html.escape(t.title) in page
     (sw,) = results["case2_sweep"].outcomes
     rows = _csv_rows(report, "case2_sweep", "case2_sweep")
     k = sum(r["inside (point)"] == "yes" for r in rows)
