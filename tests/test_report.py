@@ -213,6 +213,8 @@ def test_summary_outcomes_are_the_study_tables_words(report):
     # Every strategy row of the summary says what the criterion table says (its outcome
     # column, read again from the CSV), in the criterion's words; the map's counts add up to
     # its table, outcome by outcome; the sweep's counts are its "inside" columns.
+    import html
+
     from auvctl.studies import outcome_words
     from auvctl.success import OUTCOMES
 
@@ -227,7 +229,7 @@ def test_summary_outcomes_are_the_study_tables_words(report):
         assert o.verdict == outcome_words(row["outcome"])
         assert o.good == (row["outcome"] == "pass")
         assert f"cross-track {float(row['max cross-track [m]']):.3g} m" in o.ours
-        assert o.verdict in page and o.why.replace("'", "&#x27;") in page
+        assert html.escape(o.verdict) in page and html.escape(o.why) in page
     # The words cover every outcome and never repeat (one vocabulary).
     assert len({outcome_words(x) for x in OUTCOMES}) == len(OUTCOMES)
     fm = results["fault_map"]
@@ -245,7 +247,7 @@ def test_summary_outcomes_are_the_study_tables_words(report):
                     assert n == n_sets - len(mine)
                 else:
                     assert n == sum(outcome_words(x) + " [count]" == col for x in mine)
-        assert t.title in page
+        assert html.escape(t.title) in page
     (sw,) = results["case2_sweep"].outcomes
     rows = _csv_rows(report, "case2_sweep", "case2_sweep")
     k = sum(r["inside (point)"] == "yes" for r in rows)
@@ -273,11 +275,13 @@ def test_every_figure_is_a_200_dpi_png_beside_its_svg(report):
                 dpi = im.info["dpi"]
                 width_px = im.size[0]
             assert dpi == pytest.approx((200, 200), abs=0.01), (fig.stem, dpi)
-            # Pixel size against the SVG's size in points (1/72 in) at 200 dpi; 2 px for the
-            # rounding of the tight bounding box in each format.
+            # Pixel size against the SVG's size in points (1/72 in) at 200 dpi; 3 px (about
+            # 1 pt) for the tight bounding box, which each renderer measures from its own text
+            # extents and rounds (measured: at most 2.05 px, the heat maps' rotated tick
+            # labels; 0.75 px for every other figure).
             svg = Path(f"{stem}.svg").read_text()[:2000]
             width_pt = float(re.search(r'<svg[^>]*width="([\d.]+)pt"', svg, re.S).group(1))
-            assert abs(width_px - width_pt / 72 * 200) <= 2, (fig.stem, width_px, width_pt)
+            assert abs(width_px - width_pt / 72 * 200) <= 3, (fig.stem, width_px, width_pt)
 
 
 def test_table_headers_are_labels_with_units(report):
