@@ -92,7 +92,7 @@ def test_the_command_line_prints_one_line(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "auvctl", "simulate", str(path), "--out",
                            str(tmp_path / "out"), "--no-progress"],
                           capture_output=True, text=True, cwd=ROOT, timeout=600)
-    assert proc.returncode != 0
+    assert proc.returncode == 2  # EXIT_ERROR of auvctl.cli
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "does not apply to 'paper-auv'" in lines[0], proc.stderr
     assert "Traceback" not in proc.stderr
