@@ -49,6 +49,7 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -64,6 +65,7 @@ __all__ = [
     "ThrusterFault",
     "FaultSchedule",
     "condition_for",
+    "FaultRecord",
 ]
 
 _MODIFIERS = ("thrust_scale", "torque_scale", "resistance_scale", "jammed")
@@ -468,3 +470,49 @@ def condition_for(m: int, faults: dict[int, tuple[str, dict]] | None = None) -> 
         fault = ThrusterFault(int(index), 0.0, kind, dict(options or {}))
         cond = cond.with_modifiers(int(index), fault.modifiers())
     return cond
+
+
+@dataclass(frozen=True)
+class FaultRecord:
+    """One thruster fault of a run, as the result records it.
+
+    Attributes
+    ----------
+    thruster : str
+        Thruster name, e.g. ``"T4"``.
+    time : float
+        Onset [s].
+    kind : str
+        Fault kind (a key of :data:`auvctl.faults.FAULT_KINDS`).
+    options : dict
+        The kind's options, e.g. ``{"effectiveness": 0.5}``.
+    detection_delay : float
+        Delay before the allocator learns of it [s] (0: at once).
+    end_time : float or None
+        End of the fault [s]; ``None`` if it lasts.
+    description : str
+        One line for people, e.g. ``"T4 total at 150 s"``.
+    """
+
+    thruster: str
+    time: float
+    kind: str
+    options: dict[str, Any] = field(default_factory=dict)
+    detection_delay: float = 0.0
+    end_time: float | None = None
+    description: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        """The record as plain JSON-able values."""
+        return {"thruster": self.thruster, "time": self.time, "kind": self.kind,
+                "options": dict(self.options), "detection_delay": self.detection_delay,
+                "end_time": self.end_time, "description": self.description}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> FaultRecord:
+        """Inverse of :meth:`to_dict`."""
+        return cls(thruster=str(data["thruster"]), time=float(data["time"]),
+                   kind=str(data["kind"]), options=dict(data.get("options") or {}),
+                   detection_delay=float(data.get("detection_delay") or 0.0),
+                   end_time=None if data.get("end_time") is None else float(data["end_time"]),
+                   description=str(data.get("description", "")))

@@ -26,6 +26,7 @@ from auvctl.allocation import make_allocator
 from auvctl.faults import ThrusterCondition
 from auvctl.health import ThrusterHealth
 from auvctl.simulation import kernel as kern
+from auvctl.simulation import kernel_layout
 from auvctl.simulation.plant import Plant
 from auvctl.thruster import rotor_speed_zoh
 from auvctl.vehicle import VehicleModel
@@ -65,9 +66,9 @@ def _vp(model: VehicleModel, current=(0.0, 0.0, 0.0)) -> np.ndarray:
 
 
 def _plant_row(pl: Plant) -> np.ndarray:
-    return kern.plant_row(a=pl.a, b=pl.b, c=pl.c, jammed=pl.jammed, thrust_gain=pl.thrust_gain,
-                          Km2pi=pl.k_emf, Ra=pl.Ra, thrust_scale=pl.condition.thrust_scale,
-                          I_max=pl.I_max)
+    return kernel_layout.plant_row(
+        a=pl.a, b=pl.b, c=pl.c, jammed=pl.jammed, thrust_gain=pl.thrust_gain, Km2pi=pl.k_emf,
+        Ra=pl.Ra, thrust_scale=pl.condition.thrust_scale, I_max=pl.I_max)
 
 
 def _conditions(m: int) -> dict[str, ThrusterCondition]:
@@ -103,8 +104,8 @@ def test_linear_allocation_equals_the_allocator(paper_vehicle, method, key, scal
     for health in _health_states(paper_vehicle):
         s = alloc.setup(health)
         inv_e_Tnn, k1, k2, V_cap = s.voltage_map()
-        data = kern.allocation_data(lb=s.lb, ub=s.ub, inv_e_Tnn=inv_e_Tnn, k1=k1, k2=k2,
-                                    V_cap=V_cap)
+        data = kernel_layout.allocation_data(lb=s.lb, ub=s.ub, inv_e_Tnn=inv_e_Tnn, k1=k1,
+                                             k2=k2, V_cap=V_cap)
         G = s.data[key]
         # Demands from inside the bounds to ten times beyond them (clipping, scaling).
         for tau in rng.normal(size=(40, 6)) * np.geomspace(5, 500, 40)[:, None]:

@@ -17,7 +17,8 @@ from collections.abc import Mapping
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..simulation.result import FaultRecord, SimulationResult
+from ..faults import FaultRecord
+from ..simulation.result import SimulationResult
 from ._style import THRUSTER_COLORS, style
 
 __all__ = ["path_plot", "plan_plot", "thrust_plot", "pwm_plot", "error_plot",

@@ -28,7 +28,7 @@ from .options import (
     SimulationOptions,
     check_run_size,
 )
-from .result import SIGNALS, FaultRecord, Signal, SimulationResult
+from .result import SIGNALS, Signal, SimulationResult
 
 __all__ = [
     "simulate",
@@ -41,6 +41,5 @@ __all__ = [
     "SimulationResult",
     "SIGNALS",
     "Signal",
-    "FaultRecord",
     "run_warnings",
 ]

@@ -82,7 +82,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..allocation import Allocator
 from ..controller import Controller, ControllerGains, PaperController
 from ..exceptions import InputError, ParameterError
-from ..faults import FaultSchedule
+from ..faults import FaultRecord, FaultSchedule
 from ..guidance import Guidance, WaypointPath
 from ..health import HealthEstimator, OracleHealthEstimator, ThrusterHealth
 from ..params import Vehicle
@@ -92,7 +92,7 @@ from .diagnostics import run_warnings
 from .options import SimulationOptions, check_run_size
 from .plant import Plant, Run, check_state, six_floats
 from .reference import loop_reference
-from .result import FaultRecord, SimulationResult
+from .result import SimulationResult
 
 __all__ = ["simulate"]
 

@@ -15,25 +15,25 @@ from ..allocation import AllocationSetup
 from ..controller import ControllerGains, PaperController
 from ..exceptions import AllocationError, SimulationError
 from ..health import OracleHealthEstimator, ThrusterMeasurement
-from . import kernel
+from . import kernel, kernel_layout
 from .plant import Plant, Run, check_state, six_floats, state_text, stop_reason
 
 __all__ = ["loop_compiled"]
 
 
 def _plant_row(plant: Plant) -> NDArray:
-    return kernel.plant_row(a=plant.a, b=plant.b, c=plant.c, jammed=plant.jammed,
-                            thrust_gain=plant.thrust_gain, Km2pi=plant.k_emf, Ra=plant.Ra,
-                            thrust_scale=plant.condition.thrust_scale, I_max=plant.I_max,
-                            c_neg=plant.c_neg, thrust_gain_neg=plant.thrust_gain_neg,
-                            thrust3=plant.thrust3, thrust3_neg=plant.thrust3_neg)
+    return kernel_layout.plant_row(
+        a=plant.a, b=plant.b, c=plant.c, jammed=plant.jammed, thrust_gain=plant.thrust_gain,
+        Km2pi=plant.k_emf, Ra=plant.Ra, thrust_scale=plant.condition.thrust_scale,
+        I_max=plant.I_max, c_neg=plant.c_neg, thrust_gain_neg=plant.thrust_gain_neg,
+        thrust3=plant.thrust3, thrust3_neg=plant.thrust3_neg)
 
 
 def _allocation_data(setup: AllocationSetup) -> NDArray:
     inv_e_Tnn, inv_neg, r_pos, r_neg, k1, k2, k2_neg, V_cap = setup.voltage_map_directional()
-    return kernel.allocation_data(lb=setup.lb, ub=setup.ub, inv_e_Tnn=inv_e_Tnn, k1=k1, k2=k2,
-                                  V_cap=V_cap, inv_e_Tnn_neg=inv_neg, r_pos=r_pos,
-                                  r_neg=r_neg, k2_neg=k2_neg)
+    return kernel_layout.allocation_data(
+        lb=setup.lb, ub=setup.ub, inv_e_Tnn=inv_e_Tnn, k1=k1, k2=k2, V_cap=V_cap,
+        inv_e_Tnn_neg=inv_neg, r_pos=r_pos, r_neg=r_neg, k2_neg=k2_neg)
 
 
 def loop_compiled(run: Run, y: list[float], n: NDArray
@@ -96,12 +96,13 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
     limits = np.array([options.max_speed, options.max_rate, options.max_pitch])
     eta_ref = run.eta_ref  # (K + 1, 6) float, C order; filled here for a Python guidance
     t_grid = np.ascontiguousarray(t_grid, dtype=float)
-    cols = kernel.log_columns(m)
+    cols = kernel_layout.log_columns(m)
     log = np.zeros((K + 1, max(c.stop for c in cols.values())))
     state = np.zeros(12 + m + 2)
     state[:12] = y
     state[12:12 + m] = n
-    no_gain, no_data, zeros = np.zeros((m, 6)), np.zeros((kernel.ALLOC_FIELDS, m)), np.zeros(m)
+    no_gain, zeros = np.zeros((m, 6)), np.zeros(m)
+    no_data = np.zeros((kernel_layout.ALLOC_FIELDS, m))
     flags = kernel.FLAG_PAPER_CONTROLLER if paper else 0
 
     no_qp = np.zeros((m + 4, m))

@@ -43,6 +43,7 @@ from numpy.typing import NDArray
 from .._files import atomic_write, read_bounded, read_text_bounded, staged, write_text
 from .._json import to_jsonable
 from ..exceptions import InputError, ParameterError
+from ..faults import FaultRecord
 from ..kinematics import (
     DOF_NAMES,
     DOF_UNITS,
@@ -53,7 +54,7 @@ from ..kinematics import (
     wrap_angle,
 )
 
-__all__ = ["SimulationResult", "SIGNALS", "Signal", "FaultRecord", "RUN_FIELDS",
+__all__ = ["SimulationResult", "SIGNALS", "Signal", "RUN_FIELDS",
            "RESULT_FORMAT", "RESULT_VERSION"]
 
 RESULT_FORMAT = "auvctl-simulation-result"
@@ -129,52 +130,6 @@ _CSV_NAMES = {
 _CSV_DOF = {"tau_demand": "demand", "tau_allocated": "allocated",
             "tau_delivered": "delivered", "allocation_residual": "residual"}
 
-
-
-@dataclass(frozen=True)
-class FaultRecord:
-    """One thruster fault of a run, as the result records it.
-
-    Attributes
-    ----------
-    thruster : str
-        Thruster name, e.g. ``"T4"``.
-    time : float
-        Onset [s].
-    kind : str
-        Fault kind (a key of :data:`auvctl.faults.FAULT_KINDS`).
-    options : dict
-        The kind's options, e.g. ``{"effectiveness": 0.5}``.
-    detection_delay : float
-        Delay before the allocator learns of it [s] (0: at once).
-    end_time : float or None
-        End of the fault [s]; ``None`` if it lasts.
-    description : str
-        One line for people, e.g. ``"T4 total at 150 s"``.
-    """
-
-    thruster: str
-    time: float
-    kind: str
-    options: dict[str, Any] = field(default_factory=dict)
-    detection_delay: float = 0.0
-    end_time: float | None = None
-    description: str = ""
-
-    def to_dict(self) -> dict[str, Any]:
-        """The record as plain JSON-able values."""
-        return {"thruster": self.thruster, "time": self.time, "kind": self.kind,
-                "options": dict(self.options), "detection_delay": self.detection_delay,
-                "end_time": self.end_time, "description": self.description}
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> FaultRecord:
-        """Inverse of :meth:`to_dict`."""
-        return cls(thruster=str(data["thruster"]), time=float(data["time"]),
-                   kind=str(data["kind"]), options=dict(data.get("options") or {}),
-                   detection_delay=float(data.get("detection_delay") or 0.0),
-                   end_time=None if data.get("end_time") is None else float(data["end_time"]),
-                   description=str(data.get("description", "")))
 
 
 #: The typed facts of a run saved under ``"run"`` in the JSON file, with their units.
