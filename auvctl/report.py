@@ -340,7 +340,7 @@ def _breakable_headers(table_html: str) -> str:
 STUDY_SECONDS: dict[str, float] = {
     "fault_map": 205.0, "fault_tolerance": 135.0, "campaign": 70.0, "linear": 64.0,
     "allocation_methods": 63.0, "detection": 62.0, "paper_cases": 54.0, "thruster": 24.0,
-    "allocation": 11.0, "case2_sweep": 11.0,
+    "allocation": 11.0, "case2_sweep": 11.0, "bluerov2_t200": 10.0,
 }
 
 

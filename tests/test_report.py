@@ -691,13 +691,13 @@ def test_map_tally_counts_every_outcome_including_new_ones():
     t = Table(["fault set", "strategy", "outcome"], rows=[
         ["T1", "a", "pass"], ["T1+T2", "a", "fail: path"], ["T1+T4", "a", "not applicable"],
         ["T1", "b", "heading not controlled"], ["T1+T2", "b", "fail: path"],
-        ["T1+T4", "b", "fail: path"]])
+        ["T1+T4", "b", "fail: energy"]])  # an outcome the criterion does not list (yet)
     tally = outcome_tally(t)
-    shown = [o for o in OUTCOMES if o != "error"] + ["not applicable"]
+    shown = [o for o in OUTCOMES if o != "error"] + ["fail: energy"]
     assert tally.columns == ["strategy", *(f"{outcome_words(o)} [count]" for o in shown),
                              "fault sets [count]"]
-    assert tally.rows == [["a", 1, 0, 0, 1, 1, 3], ["b", 0, 1, 0, 2, 0, 3]]
+    assert tally.rows == [["a", 1, 0, 0, 1, 1, 0, 3], ["b", 0, 1, 0, 1, 0, 1, 3]]
     # A strategy the campaign does not fly: every fault set "not run", a count apart.
     tally = outcome_tally(t, ["a", "b", "c"])
     assert tally.columns[-2:] == ["not run [count]", "fault sets [count]"]
-    assert tally.rows[2] == ["c", 0, 0, 0, 0, 0, 3, 3] and tally.rows[0][-2] == 0
+    assert tally.rows[2] == ["c", 0, 0, 0, 0, 0, 0, 3, 3] and tally.rows[0][-2] == 0

@@ -286,8 +286,10 @@ def test_cli_errors_are_one_line(tmp_path):
 
 
 def test_cli_scenarios_lists_the_builtins(capsys):
-    assert main(["scenarios"]) == 0
-    text = " ".join(capsys.readouterr().out.split())  # the table's wrapping aside
+    # A fixed width: the wrapping of a cell depends on it (a test worker's terminal, if any,
+    # is not the one the expectation was written for).
+    assert main(["scenarios", "--width", "200"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
     assert "paper-case1" in text and "T4 total at 100 s; T1 total at 200 s" in text
     assert main(["scenarios", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
