@@ -310,7 +310,11 @@ def _identified_thrusters(tm: TableReader, source_name: str
                           ) -> tuple[ThrusterModel, float, dict]:
     """``[thruster_model]`` naming an identified thruster file: the model, the supply voltage
     and the :class:`ThrusterParams` fields it gives (``"defaults"``: the shared ones)."""
-    model = load_thruster_model(tm.string("file"))
+    file = tm.string("file")
+    try:
+        model = load_thruster_model(file)
+    except ParameterError as exc:  # name the vehicle file too: the thruster file is a value
+        raise ParameterError(f"{source_name}: thruster_model.file: {exc}") from None
     fitted = model.fitted_supply_V
     supply_V = tm.number("supply_V", positive=True, minimum=MIN_POSITIVE)
     # Outside the fitted supply range the model extrapolates (its leave-one-voltage-out

@@ -307,10 +307,15 @@ def simulate(
                     options=dict(fl.options), detection_delay=fl.detection_delay,
                     end_time=fl.end_time, description=fl.describe(names))
         for fl in faults.faults)
+    # The bounds the allocator used; an allocator of the user's own that does not say them
+    # (the protocol asks only for allocate/reset) gets the vehicle's healthy bounds.
+    problem = getattr(allocator, "problem", None)
+    lower, upper = ((problem.lower, problem.upper) if problem is not None
+                    else vehicle.thrust_bounds())
     result = SimulationResult(
         t=t_grid, eta_ref=eta_ref_all, allocation_status=statuses, **rec,
         vehicle=vehicle.name, thruster_names=tuple(names),
-        thrust_min=allocator.problem.lower, thrust_max=allocator.problem.upper,
+        thrust_min=lower, thrust_max=upper,
         V_max=np.array(vehicle.V_max),
         allocator=allocator.method, faults=records,
         waypoints=getattr(path, "waypoints", np.zeros((0, 3))),
