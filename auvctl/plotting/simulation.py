@@ -402,9 +402,9 @@ def pwm_plot(result: SimulationResult, fig: plt.Figure | None = None) -> plt.Fig
             for i in group:
                 ax.plot(result.t, result.pwm[:, i], color=THRUSTER_COLORS[i % len(
                     THRUSTER_COLORS)], lw=1.2, label=names[i])
-            ax.axhline(1500.0, color="0.4", ls=":", lw=0.9, label="neutral 1500 us")
+            ax.axhline(1500.0, color="0.4", ls=":", lw=0.9, label="neutral 1500 µs")
             ax.set_ylim(lo - pad, hi + pad)
-            ax.set_ylabel("PWM command [us]")
+            ax.set_ylabel("PWM command [µs]")
             ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
         axes[0].set_title(f"ESC commands, {result.vehicle}", fontsize=10, loc="left")
         axes[-1].set_xlabel("time t [s]")
