@@ -57,7 +57,7 @@ def test_the_typed_object_is_read_only_picklable_and_passed_down():
                                               "settings": {"eps_prox": 0.0}})
     assert dict(opts) == {"weights": [1, 1, 1, 1, 1, 2.0], "settings": {"eps_prox": 0.0}}
     with pytest.raises(TypeError):
-        opts.values["epsilon"] = 1.0  # type: ignore[index]
+        opts.given["epsilon"] = 1.0  # type: ignore[index]
     back = pickle.loads(pickle.dumps(opts))
     assert back == opts and back.method == "fast-qp"
     # The constructor gets a copy: what it keeps cannot change the options.
@@ -96,3 +96,11 @@ def test_a_file_with_a_wrong_option_fails_at_load_in_one_line():
     assert "\n" not in text
     assert text.startswith("paper-case2.toml") and "allocator.epsilom" in text
     assert "'fast-qp'" in text and "closest: 'epsilon'" in text
+
+
+def test_the_options_are_a_mapping_whose_methods_work():
+    from auvctl.allocation.options import AllocatorOptions
+
+    opts = AllocatorOptions.build("fast-qp", {"epsilon": 1e-3})
+    assert list(opts.keys()) == ["epsilon"] and list(opts.values()) == [1e-3]
+    assert dict(opts.items()) == {"epsilon": 1e-3} == dict(opts)

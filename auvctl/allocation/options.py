@@ -122,15 +122,16 @@ class AllocatorOptions(Mapping[str, Any]):
     ----------
     method : str
         A key of :data:`~auvctl.allocation.ALLOCATORS`.
-    values : Mapping[str, Any]
-        The options given (not the method's defaults), as given.
+    given : Mapping[str, Any]
+        The options given (not the method's defaults), as given. (Not ``values``: that is
+        the mapping's own method.)
     """
 
     method: str
-    values: Mapping[str, Any] = field(default_factory=dict)
+    given: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "values", MappingProxyType(dict(self.values)))
+        object.__setattr__(self, "given", MappingProxyType(dict(self.given)))
 
     @classmethod
     def build(cls, method: str, options: Mapping[str, Any] | None = None,
@@ -182,23 +183,23 @@ class AllocatorOptions(Mapping[str, Any]):
 
     def as_kwargs(self) -> dict[str, Any]:
         """A fresh copy of the options, for the constructor (which may keep what it gets)."""
-        return copy.deepcopy(dict(self.values))
+        return copy.deepcopy(dict(self.given))
 
     def __getitem__(self, key: str) -> Any:
-        return self.values[key]
+        return self.given[key]
 
     def __iter__(self) -> Iterator[str]:
-        return iter(self.values)
+        return iter(self.given)
 
     def __len__(self) -> int:
-        return len(self.values)
+        return len(self.given)
 
     def __reduce__(self) -> tuple:
         # A read-only mapping does not pickle; rebuild from a plain dict (checked already).
-        return (type(self), (self.method, dict(self.values)))
+        return (type(self), (self.method, dict(self.given)))
 
     def __repr__(self) -> str:
-        return f"AllocatorOptions({self.method!r}, {dict(self.values)!r})"
+        return f"AllocatorOptions({self.method!r}, {dict(self.given)!r})"
 
 
 def read_allocator_options(table: TableReader, method: str) -> AllocatorOptions:
