@@ -83,7 +83,8 @@ def case(pair: tuple[int, int], strategy: str) -> dict:
     onsets = [FAULT_TIME] * len(pair)
     verdict = judge(r, BLUEROV2, onsets, command=command)
     if verdict.path_kept and r.completed:
-        verdict = judge(r, BLUEROV2, onsets, run_offset(sc, r, FAULT_TIME), command=command)
+        verdict = judge(r, BLUEROV2, onsets, run_offset(sc, r, FAULT_TIME, command),
+                        command=command)
     off = verdict.offset
     names = base.vehicle.thruster_names
     return {"fault_set": "+".join(names[i] for i in pair), "strategy": strategy,

@@ -13,14 +13,27 @@ criterion") states it for users. A run **passes** when
    it passes the *offset test* in that fault set: the same run is flown again with the
    strategy's own guidance wrapped so that its heading command is :data:`OFFSET_RAD`
    higher from :data:`OFFSET_DELAY_S` after the last fault; the heading *is controlled* if
-   the median change of the heading between the two runs over the window
-   :data:`OFFSET_WINDOW_S` (after the offset starts) is ``OFFSET_RAD +- OFFSET_TOLERANCE_RAD``
-   while the cross-track error of the offset run stays at most
+   it follows the offset -- the median, over the window :data:`OFFSET_WINDOW_S` (after the
+   offset starts), of the heading change between the two runs less the change of the
+   strategy's own command (the command before the offset is added) is ``OFFSET_RAD +-
+   OFFSET_TOLERANCE_RAD`` -- while the cross-track error of the offset run stays at most
    :data:`OFFSET_CROSS_TRACK_M`. A controlled heading is *kept* if its largest deviation
    from the strategy's own command, from ``heading_grace`` after the last fault to the
    end, is at most ``max_heading_deviation``. Otherwise the verdict is "heading not
    controlled" and the run does not pass: a heading that follows no command is not kept,
    however close it happens to stay to a prediction.
+
+   Why the command's own change is taken out: a strategy that keeps the path by turning
+   its heading (the only way to steer when the remaining thrusters tie the yaw moment to
+   the horizontal force) moves its command to take back the cross-track error an offset
+   causes, so on a leg where the reference moves the heading returns to where the path
+   needs it -- as a ship's track-keeping loop takes back an offset of its autopilot. The
+   heading followed the offset all along; what is asked is that the heading obeys the
+   command it is given, not that the path loop stops working. A heading that nobody
+   controls does not follow the offset at all (its change, less its command's, is 0), and
+   a prediction cannot follow an offset it is not told about. The plain median change is
+   reported too (:attr:`OffsetTest.median_change`); where the command does not move (a
+   plain path guidance, or a leg at rest) the two are the same.
 
 Without a heading bound (``max_heading_deviation`` None, as in the campaigns that only ask
 whether the vehicle gets to the end) the path decides alone.
@@ -209,7 +222,14 @@ def heading_command(result: SimulationResult, guidance: Any = None) -> NDArray[n
     -------
     (K,) ndarray
     """
+    return _command_and_recorded(result, guidance)[0]
+
+
+def _command_and_recorded(result: SimulationResult, guidance: Any
+                          ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """:func:`heading_command`, and which samples it took from the guidance's record."""
     command = np.array(result.eta_ref[:, 5], dtype=float)
+    recorded = np.zeros(command.shape, dtype=bool)
     history = getattr(guidance, "command_history", None)
     hist = np.empty((0, 3)) if history is None else np.asarray(history(), float)
     if hist.shape[0] >= 1:
@@ -223,7 +243,8 @@ def heading_command(result: SimulationResult, guidance: Any = None) -> NDArray[n
         near = last >= 0
         near[near] = (result.t[near] - th[last[near]]) < period * (1.0 - 1e-6) + 1e-9
         command[near] = hist[last[near], 1]  # held, as the loop holds it
-    return command
+        recorded = near
+    return command, recorded
 
 
 def heading_deviation(result: SimulationResult, t_from: float,
@@ -264,6 +285,17 @@ class OffsetGuidance:
         """Reset the base guidance."""
         self.base.reset(vehicle, t0)
 
+    def own_command(self, result: SimulationResult) -> NDArray[np.float64]:
+        """The base guidance's own heading command in ``result`` (a run flown with this
+        wrapper) [rad]: :func:`heading_command` of the base guidance, less the offset where
+        that is the recorded reference (which carries the offset from ``t_on``)."""
+        command, recorded = _command_and_recorded(result, self.base)
+        # The recorded reference at a sample is the one computed at the last control
+        # instant at or before it, so the offset is in it from t_on on.
+        raised = ~recorded & (result.t >= self.t_on - 1e-9)
+        command[raised] = wrap_angle(command[raised] - self.offset)
+        return command
+
     def reference(self, t: float, eta: NDArray[np.float64], nu: NDArray[np.float64],
                   health: ThrusterHealth) -> NDArray[np.float64]:
         """The base reference, heading raised by the offset from ``t_on``."""
@@ -296,25 +328,32 @@ class OffsetTest:
         Window of the median [s].
     median_change : float
         Median of ``wrap(psi_offset - psi_base)`` over the window [rad].
+    median_follow : float
+        Median of that change less the change of the strategy's own command,
+        ``wrap(c_offset - c_base)``, over the window [rad]: how much of the offset the
+        heading follows (module docstring).
     max_cross_track : float
         Largest cross-track error of the offset run from ``t_on`` on [m].
     completed : bool
         Whether the offset run reached the end of the window.
     controlled : bool
-        The verdict: median within ``OFFSET_RAD +- OFFSET_TOLERANCE_RAD`` and cross-track
-        within :data:`OFFSET_CROSS_TRACK_M`, the run completed.
+        The verdict: ``median_follow`` within ``OFFSET_RAD +- OFFSET_TOLERANCE_RAD`` and
+        cross-track within :data:`OFFSET_CROSS_TRACK_M`, the run completed.
     """
 
     t_on: float
     window: tuple[float, float]
     median_change: float
+    median_follow: float
     max_cross_track: float
     completed: bool
     controlled: bool
 
 
 def offset_test(base: SimulationResult, shifted: SimulationResult, t_on: float,
-                window: tuple[float, float]) -> OffsetTest:
+                window: tuple[float, float],
+                base_command: NDArray[np.float64] | None = None,
+                shifted_command: NDArray[np.float64] | None = None) -> OffsetTest:
     """Compare a run with its offset twin (module docstring).
 
     Parameters
@@ -325,6 +364,11 @@ def offset_test(base: SimulationResult, shifted: SimulationResult, t_on: float,
         When the offset started [s].
     window : (float, float)
         [s].
+    base_command, shifted_command : (K,) ndarray, optional
+        The strategy's own heading command in each run [rad] (:func:`heading_command`,
+        :meth:`OffsetGuidance.own_command`: without the offset); by default the recorded
+        heading reference of ``base`` and that of ``shifted`` less the offset from
+        ``t_on``.
 
     Raises
     ------
@@ -335,20 +379,30 @@ def offset_test(base: SimulationResult, shifted: SimulationResult, t_on: float,
     if not np.array_equal(base.t[:n], shifted.t[:n]):
         raise InputError("offset test: the run and its offset twin have different time grids")
     t = base.t[:n]
+    if base_command is None:
+        base_command = base.eta_ref[:, 5]
+    if shifted_command is None:
+        shifted_command = np.where(shifted.t >= t_on - 1e-9,
+                                   wrap_angle(shifted.eta_ref[:, 5] - OFFSET_RAD),
+                                   shifted.eta_ref[:, 5])
     completed = bool(shifted.t[-1] >= window[1] - 1e-9 and base.t[-1] >= window[1] - 1e-9)
     inside = (t >= window[0]) & (t <= window[1])
     change = wrap_angle(shifted.eta[:n, 5] - base.eta[:n, 5])
+    follow = change - wrap_angle(np.asarray(shifted_command, float)[:n]
+                                 - np.asarray(base_command, float)[:n])
     median = float(np.median(change[inside])) if np.any(inside) else float("nan")
+    followed = float(np.median(follow[inside])) if np.any(inside) else float("nan")
     xte = shifted.cross_track_error()
     xt = float(np.max(xte[shifted.t >= t_on])) if np.any(shifted.t >= t_on) else float("nan")
-    controlled = bool(completed and abs(median - OFFSET_RAD) <= OFFSET_TOLERANCE_RAD
+    controlled = bool(completed and abs(followed - OFFSET_RAD) <= OFFSET_TOLERANCE_RAD
                       and xt <= OFFSET_CROSS_TRACK_M)
     return OffsetTest(t_on=float(t_on), window=(float(window[0]), float(window[1])),
-                      median_change=median, max_cross_track=xt, completed=completed,
-                      controlled=controlled)
+                      median_change=median, median_follow=followed, max_cross_track=xt,
+                      completed=completed, controlled=controlled)
 
 
 def run_offset(scenario: Scenario, base: SimulationResult, last_fault: float,
+               base_command: NDArray[np.float64] | None = None,
                **run_kwargs: Any) -> OffsetTest | None:
     """Fly ``scenario`` with its guidance offset and compare with ``base`` (its own run).
 
@@ -360,6 +414,10 @@ def run_offset(scenario: Scenario, base: SimulationResult, last_fault: float,
         Its run.
     last_fault : float
         Time of the last fault [s].
+    base_command : (K,) ndarray, optional
+        The strategy's heading command in ``base`` (:func:`heading_command` with the
+        guidance ``base`` was flown with) [rad]; its recorded heading reference by default,
+        which is the command of every guidance that does not record one.
     **run_kwargs
         Passed to :meth:`Scenario.run` (a fresh allocator, controller, estimator: the same
         ones the base run was built with, unused).
@@ -376,7 +434,9 @@ def run_offset(scenario: Scenario, base: SimulationResult, last_fault: float,
     guidance = scenario.make_guidance()
     wrapped = OffsetGuidance(scenario.path if guidance is None else guidance, t_on)
     shifted = scenario.run(guidance=wrapped, **run_kwargs)
-    return offset_test(base, shifted, t_on, (w0, w1))
+    return offset_test(base, shifted, t_on, (w0, w1),
+                       base.eta_ref[:, 5] if base_command is None else base_command,
+                       wrapped.own_command(shifted))
 
 
 @dataclass(frozen=True)

@@ -149,3 +149,30 @@ def test_a_strategy_that_cannot_apply_is_refused():
         make_guidance("fault-aware", sc.path, sc.vehicle, k_theta=0.0)
     with pytest.raises(ParameterError, match="guidance.damping_scale"):
         load_scenario("paper-case2-ftc", ["guidance.damping_scale=[1, 1, 1]"])
+
+
+def test_on_moving_legs_the_heading_follows_its_offset_while_the_path_loop_moves_it():
+    # The map's T2+T4 (faults at 100 s on the -x leg): the offset window (230-350 s) lies
+    # on legs where the reference moves. The fault-aware heading follows the +0.15 rad
+    # offset (measured 0.150 rad) while its cross-track correction moves its own command by
+    # about -0.15 rad to keep the path, so the heading itself ends where it was (measured
+    # change 0.000 rad); the plain path guidance with the same prioritised QP follows
+    # nothing (0.000 rad). The offset test judges the first: heading controlled; the
+    # second: not. Tolerance 0.05 rad, the criterion's own (auvctl.success).
+    from auvctl.success import OFFSET_RAD, heading_command, run_offset
+
+    base = load_scenario("paper-case1")
+    faults = FaultSchedule(tuple(ThrusterFault(i, 100.0, "total", {}, 0.0, None)
+                                 for i in (1, 3)))
+    follows = {}
+    for name in ("fault-aware", "prioritized-qp"):
+        sc = replace(with_strategy(base, name), faults=faults)
+        g = sc.make_guidance()
+        res = sc.run(guidance=g)
+        off = run_offset(sc, res, 100.0, heading_command(res, g))
+        follows[name] = off
+    fa, pq = follows["fault-aware"], follows["prioritized-qp"]
+    assert abs(fa.median_change) < OFFSET_RAD / 3  # the path loop took the offset back ...
+    assert abs(fa.median_follow - OFFSET_RAD) < 0.05 and fa.controlled  # ... the heading obeyed
+    assert fa.max_cross_track < 0.3
+    assert abs(pq.median_follow) < 0.05 and not pq.controlled

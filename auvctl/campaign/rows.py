@@ -54,7 +54,7 @@ LATER_COLUMNS: tuple[str, ...] = (
     "heading_verdict", "finish_time_s", "max_heading_deviation_rad",
     "offset_heading_change_rad", "offset_max_cross_track_m", "max_abs_path_error_x_m",
     "max_abs_path_error_y_m", "max_abs_path_error_z_m", "max_abs_pitch_error_rad",
-    "max_abs_roll_rad")
+    "max_abs_roll_rad", "offset_heading_follow_rad")
 
 
 @dataclass
@@ -121,6 +121,10 @@ class RunRow:
         fault on [rad].
     offset_heading_change_rad : float
         Median heading change of the offset test [rad] (None where it was not run).
+    offset_heading_follow_rad : float
+        Median heading change of the offset test less the change of the strategy's own
+        command [rad]: how much of the offset the heading follows, the test's verdict
+        (:mod:`auvctl.success`; None where it was not run).
     offset_max_cross_track_m : float
         Largest cross-track error of the offset run [m] (None where it was not run).
     final_position_error_m : float
@@ -186,6 +190,7 @@ class RunRow:
     finish_time_s: float | None = None
     max_heading_deviation_rad: float | None = None
     offset_heading_change_rad: float | None = None
+    offset_heading_follow_rad: float | None = None
     offset_max_cross_track_m: float | None = None
     final_position_error_m: float | None = None
     max_position_error_m: float | None = None

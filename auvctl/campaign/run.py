@@ -374,7 +374,8 @@ def _simulate_run(spec: RunSpec, row: RunRow) -> None:
     verdict = judge(result, criterion, onsets, command=command)
     if criterion.judges_heading and onsets and verdict.path_kept and result.completed:
         allocator2, kwargs2 = _run_parts(spec, scenario)
-        offset = run_offset(flown, result, max(onsets), allocator=allocator2, **kwargs2)
+        offset = run_offset(flown, result, max(onsets), command, allocator=allocator2,
+                            **kwargs2)
         verdict = judge(result, criterion, onsets, offset, command=command)
     row.path_kept = verdict.path_kept
     row.heading_verdict = verdict.heading
@@ -382,6 +383,7 @@ def _simulate_run(spec: RunSpec, row: RunRow) -> None:
     row.max_heading_deviation_rad = verdict.heading_deviation
     if verdict.offset is not None:
         row.offset_heading_change_rad = verdict.offset.median_change
+        row.offset_heading_follow_rad = verdict.offset.median_follow
         row.offset_max_cross_track_m = verdict.offset.max_cross_track
     row.success = verdict.success
     if not result.completed:

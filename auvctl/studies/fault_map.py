@@ -53,6 +53,7 @@ def map_table(rows: list[dict], strategies: list[str], caption: str) -> Table:
     sets = list(dict.fromkeys(r["fault_set"] for r in rows))
     table = Table(["fault set", "strategy", "max cross-track [m]", "final error [m]",
                    "finished at [s]", "offset test: heading change [rad]",
+                   "offset test: change less its command's [rad]",
                    "max |heading - its command| from 60 s after the fault [rad]",
                    "outcome"], caption=caption)
     for fs in sets:
@@ -61,10 +62,11 @@ def map_table(rows: list[dict], strategies: list[str], caption: str) -> Table:
             if r is None:
                 continue
             if r["status"] != "ok":
-                table.add_row([fs, s, None, None, None, None, None, row_outcome(r)])
+                table.add_row([fs, s, None, None, None, None, None, None, row_outcome(r)])
                 continue
             table.add_row([fs, s, r["max_cross_track_m"], r["final_position_error_m"],
                            r.get("finish_time_s"), r.get("offset_heading_change_rad"),
+                           r.get("offset_heading_follow_rad"),
                            r.get("max_heading_deviation_rad"), row_outcome(r)])
     return table
 

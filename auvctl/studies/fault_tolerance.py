@@ -109,15 +109,16 @@ def settled_mask(result: SimulationResult, guidance: FaultAwareGuidance,
 def _criterion_table(out: Path) -> TableOut:
     """Case 2 by the one success criterion (auvctl.success), per strategy."""
     table = Table(["strategy", "max cross-track [m]", "final error [m]", "finished at [s]",
-                   "offset test: heading change [rad]", "offset run cross-track [m]",
+                   "offset test: heading change [rad]",
+                   "offset test: change less its command's [rad]", "offset run cross-track [m]",
                    "max |heading - its command| from 260 s [rad]", "outcome"],
                   caption="Case 2 judged by the success criterion of auvctl.success (docs, "
                           "'The success criterion'; the paper's-AUV thresholds: cross-track "
                           "<= 0.1 m, final error <= 0.01 m, heading within 0.1 rad of its "
                           "command from 60 s after T1's fault, counted only if the heading "
                           "follows a +0.15 rad offset of its command from 260 s: median "
-                          "change over 330-450 s within 0.15 +- 0.05 rad, cross-track <= "
-                          "0.3 m).")
+                          "heading change less the change of its own command over 330-450 s "
+                          "within 0.15 +- 0.05 rad, cross-track <= 0.3 m).")
     faults = [100.0, 200.0]
     for label, name, overrides in CRITERION_RUNS:
         sc = load_scenario(name, overrides)
@@ -126,11 +127,12 @@ def _criterion_table(out: Path) -> TableOut:
         command = heading_command(res, guidance)
         verdict = judge(res, PAPER_AUV, faults, command=command)
         if verdict.path_kept:
-            verdict = judge(res, PAPER_AUV, faults, run_offset(sc, res, max(faults)),
+            verdict = judge(res, PAPER_AUV, faults, run_offset(sc, res, max(faults), command),
                             command=command)
         off = verdict.offset
         table.add_row([label, verdict.max_cross_track, verdict.final_error,
                        verdict.finish_time, None if off is None else off.median_change,
+                       None if off is None else off.median_follow,
                        None if off is None else off.max_cross_track,
                        verdict.heading_deviation, verdict.label])
     table.save(out / "case2_criterion")
@@ -350,7 +352,8 @@ def criterion_outcome(result: StudyResult, stem: str, row: tuple[str, ...] | str
                       criterion: SuccessCriterion = PAPER_AUV) -> Outcome:
     """A summary row for one run judged by the success criterion, read from a table with
     the columns of the Case 2 criterion table (``max cross-track [m]``, ``final error
-    [m]``, ``offset test: heading change [rad]``, ``offset run cross-track [m]``, the
+    [m]``, ``offset test: heading change [rad]``, ``offset test: change less its
+    command's [rad]``, ``offset run cross-track [m]``, the
     heading deviation column and ``outcome``).
 
     Parameters
@@ -383,6 +386,7 @@ def criterion_outcome(result: StudyResult, stem: str, row: tuple[str, ...] | str
     outcome = table_text(tables, stem, row, "outcome")
     xt, fe = cell("max cross-track"), cell("final error")
     change, off_xt = cell("offset test: heading change"), cell("offset run cross-track")
+    follow = cell("offset test: change less")
     dev = cell("max |heading - its command|")
     ours = f"cross-track {format_value(xt, 3)} m"
     parts = [f"path: cross-track {format_value(xt, 3)} m (bound {criterion.max_cross_track:g}"
@@ -391,10 +395,13 @@ def criterion_outcome(result: StudyResult, stem: str, row: tuple[str, ...] | str
         parts.append("heading: offset test not run (path lost)")
     else:
         lo, hi = OFFSET_RAD - OFFSET_TOLERANCE_RAD, OFFSET_RAD + OFFSET_TOLERANCE_RAD
-        ours += f"; heading moved {format_value(change, 2)} rad for a {OFFSET_RAD:g} rad offset"
-        heading = (f"heading: moved {format_value(change, 2)} rad when its command moved "
-                   f"{OFFSET_RAD:g} rad (controlled: {lo:g}-{hi:g}; offset run cross-track "
-                   f"{format_value(off_xt, 2)} m, bound {OFFSET_CROSS_TRACK_M:g})")
+        ours += (f"; heading followed {format_value(follow, 2)} rad of a {OFFSET_RAD:g} rad "
+                 "offset of its command")
+        heading = (f"heading: followed {format_value(follow, 2)} rad of a {OFFSET_RAD:g} rad "
+                   f"offset of its command (controlled: {lo:g}-{hi:g}; it moved "
+                   f"{format_value(change, 2)} rad, the rest is its own command's change; "
+                   f"offset run cross-track {format_value(off_xt, 2)} m, bound "
+                   f"{OFFSET_CROSS_TRACK_M:g})")
         if dev is not None and criterion.max_heading_deviation is not None:
             heading += (f", at most {format_value(dev, 2)} rad from its command (bound "
                         f"{criterion.max_heading_deviation:g})")
