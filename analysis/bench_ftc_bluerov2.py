@@ -10,8 +10,9 @@ thresholds (:data:`auvctl.success.BLUEROV2`): the largest cross-track error, the
 error, the largest ``|heading - the strategy's command|`` from 60 s after the faults (the
 fault-aware guidance's command without its rate feed-forward,
 :func:`auvctl.success.heading_command`), and the offset test (median heading change over
-160-200 s after a +0.15 rad offset of the command from 90 s, and the offset run's
-cross-track error).
+160-200 s after a +0.15 rad offset of the command from 90 s, the same less the change of
+the strategy's own command -- the criterion's measure -- and the offset run's cross-track
+error).
 
 Results are printed and written to ``docs/benchmarks/ftc_bluerov2.json`` and
 ``docs/benchmarks/ftc_bluerov2.rst`` (a table that ``docs/fault_tolerance.rst`` includes).
@@ -91,6 +92,7 @@ def case(pair: tuple[int, int], strategy: str) -> dict:
             "max_cross_track_m": verdict.max_cross_track, "final_error_m": verdict.final_error,
             "heading_from_command_rad": verdict.heading_deviation,
             "offset_change_rad": None if off is None else off.median_change,
+            "offset_follow_rad": None if off is None else off.median_follow,
             "offset_cross_track_m": None if off is None else off.max_cross_track,
             "outcome": verdict.label}
 
@@ -125,12 +127,15 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{row['fault_set']:6s} {strategy:20s} xte {row['max_cross_track_m']:.3f} m "
                   f"final {row['final_error_m']:.3g} m  "
                   f"heading {row['heading_from_command_rad']:.3f}"
-                  f" rad  offset {row['offset_change_rad']}  {row['outcome']}", flush=True)
+                  f" rad  offset {row['offset_change_rad']} (follows {row['offset_follow_rad']})"
+                  f"  {row['outcome']}", flush=True)
     lines = [".. list-table:: ``bluerov2-mission``, two horizontal thrusters failed at 30 s "
              "(``analysis/bench_ftc_bluerov2.py``)", "   :header-rows: 1", "",
              "   * - failed", "     - strategy", "     - max cross-track [m]",
              "     - final error [m]", "     - max \\|ψ − its command\\| from 90 s [rad]",
-             "     - offset test: heading change [rad]", "     - offset run cross-track [m]",
+             "     - offset test: heading change [rad]",
+             "     - offset test: change less its command's [rad]",
+             "     - offset run cross-track [m]",
              "     - outcome"]
     for row in rows:
         lines += [f"   * - {row['fault_set']}", f"     - {row['strategy']}",
@@ -138,6 +143,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"     - {_f(row['final_error_m'], '.3g')}",
                   f"     - {_f(row['heading_from_command_rad'], '.3f')}",
                   f"     - {_f(row['offset_change_rad'], '.3f')}",
+                  f"     - {_f(row.get('offset_follow_rad'), '.3f')}",
                   f"     - {_f(row['offset_cross_track_m'], '.3f')}",
                   f"     - {row['outcome']}"]
     if not args.no_write:

@@ -173,9 +173,11 @@ def run(out: Path, quick: bool = False,
               "inside it by the end; BlueROV2: 0.3 m, 0.1 m) and the heading kept within "
               "0.1 rad of the strategy's own command from 60 s after the fault -- counted "
               "only where the offset test shows that the strategy controls its heading in "
-              "that fault set (its heading command raised by 0.15 rad from 60 s after the "
-              "fault moves the heading by 0.15 +- 0.05 rad, median over the 70-190 s after, "
-              "with cross-track <= 0.3 m); otherwise 'heading not controlled'. A strategy "
+              "that fault set (with its heading command raised by 0.15 rad from 60 s after "
+              "the fault, the heading follows the offset: its change less the change of "
+              "the strategy's own command is 0.15 +- 0.05 rad, median over the 70-190 s "
+              "after, with cross-track <= 0.3 m); otherwise 'heading not controlled'. A "
+              "strategy "
               "that cannot act for a fault set refuses it: 'not applicable'.")
     gains = _gains_table()
     gains.save(out / "bluerov2_gains")
