@@ -14,6 +14,7 @@ line, and exits with 128 + the signal's number (130 for Ctrl-C, 143 for SIGTERM)
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import os
 import sys
@@ -69,7 +70,24 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit status (0 on success)."""
+    """Run the command line; return the exit status (0 on success).
+
+    Without ``argv`` it runs as the process itself (the ``auvctl`` script,
+    ``python -m auvctl``), which exits when it returns: every object it made is then
+    frozen for the garbage collector (:func:`gc.freeze`), so the interpreter's last
+    collection at exit does not walk them. Those are mostly Numba's registries of
+    implementations that a compiled run loads (over 100,000 objects; the walk
+    took about 0.2 s of a 2 s ``auvctl simulate``). Nothing is lost by it: the process ends
+    next, its files are closed by then, and ``atexit`` handlers run as before.
+    """
+    try:
+        return _run(argv)
+    finally:
+        if argv is None:
+            gc.freeze()
+
+
+def _run(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
