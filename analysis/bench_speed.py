@@ -38,6 +38,15 @@ Usage::
 
 ``--kernel`` measures only the closed loop in process (Case 1 and Case 2, pinv, 10 Hz),
 the two trees alternating, and prints the times without writing.
+
+``--startup ROUNDS`` measures a fresh process's start-up: ``python -m auvctl simulate
+paper-case2 --no-figures`` with a filled compile cache and loop-check answer (what every
+run after the first pays), ``auvctl --help`` and ``auvctl scenarios``, this tree and
+``--baseline`` alternating, best wall and CPU time of ROUNDS runs each; beside them the
+floor every process of the tree pays (Python alone, ``import numpy``, ``import numba``
+and Numba's CPU target made ready, which loading any cached function does first), and
+the phases of one ``simulate`` process of this tree (timers around its steps). Printed
+as JSON, not written.
 """
 
 from __future__ import annotations
@@ -145,6 +154,140 @@ for case in ("paper-case1", "paper-case2"):
     rows[case] = min(_t(scen, alloc) for _ in range(REPEAT))  # best wall, its CPU
 print(json.dumps(rows))
 """
+
+
+#: The floor of a fresh process: what it pays before any auvctl code runs. Numba's
+#: ``Cache.load_overload`` refreshes the CPU target (imports and installs every
+#: implementation registry, which imports ``scipy.linalg`` for its BLAS check) before it
+#: loads a cached function, so the last line is what loading the kernel costs at least.
+FLOORS = {
+    "python -c pass": "pass",
+    "import numpy": "import numpy",
+    "import numba": "import numba",
+    "import numba; CPU target refreshed": (
+        "import numba; from numba.core.registry import cpu_target; "
+        "cpu_target.target_context.refresh()"),
+}
+
+#: Timers around the steps of one ``auvctl simulate paper-case2 --no-figures`` process:
+#: printed as JSON on standard error, [wall, CPU] per phase [s]. The Numba phases wrap
+#: its import, its CPU target's refresh and the cache's load of the kernel.
+PHASES = r"""
+import contextlib, io, json, sys, time
+clock = lambda: (time.perf_counter(), time.process_time())
+T0 = clock()
+phases = {}
+def add(name, t):
+    now = clock()
+    a = phases.setdefault(name, [0.0, 0.0])
+    a[0] += now[0] - t[0]; a[1] += now[1] - t[1]
+def timed(name, f):
+    def g(*args, **kw):
+        t = clock()
+        try:
+            return f(*args, **kw)
+        finally:
+            add(name, t)
+    return g
+t = clock(); import numpy; add("import numpy", t)
+t = clock()
+import auvctl._jit as J, auvctl.cli as C, auvctl.cli.simulate as S, auvctl.scenario as SC
+import auvctl.simulation.result as R
+add("import auvctl (the simulate command's modules)", t)
+SC.load_scenario = timed("read the scenario", SC.load_scenario)
+SC.Scenario.make_allocator = timed("make the allocator", SC.Scenario.make_allocator)
+S._loop_warning = timed("loop check (kept answer)", S._loop_warning)
+SC.Scenario.run = timed("Scenario.run (all of it)", SC.Scenario.run)
+R.SimulationResult.save = timed("write result.npz, result.json", R.SimulationResult.save)
+R.SimulationResult.to_csv = timed("write result.csv", R.SimulationResult.to_csv)
+first = J.Compiled.dispatcher
+def dispatcher(self):
+    if "numba" in sys.modules:
+        return first(self)
+    t = clock(); import numba; add("  Numba: import", t)
+    import numba.core.base as B, numba.core.caching as CA
+    B.BaseContext.refresh = timed("  Numba: CPU target refresh", B.BaseContext.refresh)
+    CA.Cache._load_overload = timed("  Numba: load the kernel from the cache",
+                                    CA.Cache._load_overload)
+    return first(self)
+J.Compiled.dispatcher = dispatcher
+with contextlib.redirect_stdout(io.StringIO()):
+    status = C.main(["simulate", "paper-case2", "--no-figures", "--out", OUT, "--overwrite",
+                     "--no-progress"])
+add("in the process, up to its exit", T0)
+print(json.dumps(phases), file=sys.stderr)
+sys.exit(status)
+"""
+
+
+def _fresh(tree: Path, argv: list[str], **extra: str) -> dict[str, float]:
+    """One fresh process ``python ARGV`` in ``tree``: wall and CPU time [s] from start to
+    exit, and the 1-minute load average before it."""
+    load = _load()
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    out = subprocess.run([sys.executable, *argv], env=_env(tree, **extra),
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                         cwd=tempfile.gettempdir())
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if out.returncode != 0:
+        raise RuntimeError(f"{' '.join(argv)} in {tree} failed: {out.stderr.strip()}")
+    return {"wall_time_s": wall,
+            "cpu_time_s": (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime),
+            "load_average": load, "stderr": out.stderr}
+
+
+def startup_times(trees: dict[str, Path], rounds: int) -> dict[str, object]:
+    """Start-up of fresh processes in each tree, the trees alternating round by round.
+
+    Returns, per tree and command, the best wall time and the best CPU time over the
+    rounds (each from its own run), every run's values and the load before it; the floor
+    (:data:`FLOORS`, same rounds, interleaved); and the phases of one ``simulate`` process
+    of the last tree (:data:`PHASES`).
+    """
+    with tempfile.TemporaryDirectory() as tmp:
+        # Numba's cache where the tree keeps it (next to its modules, or $NUMBA_CACHE_DIR),
+        # as a user's runs find it; the loop check's answers in a folder of our own
+        caches = {"AUVCTL_CACHE_DIR": f"{tmp}/answers"}
+        commands = {
+            "simulate paper-case2 --no-figures": lambda label: [
+                "-m", "auvctl", "simulate", "paper-case2", "--no-figures", "--out",
+                f"{tmp}/{label}/sim", "--overwrite", "--no-progress"],
+            "--help": lambda label: ["-m", "auvctl", "--help"],
+            "scenarios": lambda label: ["-m", "auvctl", "scenarios"],
+        }
+        labels = {label: label.split(" ")[0] for label in trees}
+        for label, tree in trees.items():  # fill both caches (compiles on a first run)
+            _fresh(tree, commands["simulate paper-case2 --no-figures"](labels[label]),
+                   **caches)
+        runs: dict[str, dict[str, list]] = {lb: {c: [] for c in commands} for lb in trees}
+        floor: dict[str, list] = {name: [] for name in FLOORS}
+        for r in range(rounds):
+            order = list(trees.items()) if r % 2 == 0 else list(trees.items())[::-1]
+            for label, tree in order:
+                for cmd, argv in commands.items():
+                    run = _fresh(tree, argv(labels[label]), **caches)
+                    run.pop("stderr")
+                    runs[label][cmd].append(run)
+            for name, code in FLOORS.items():
+                run = _fresh(ROOT, ["-c", code], **caches)
+                run.pop("stderr")
+                floor[name].append(run)
+        last = list(trees)[-1]
+        code = PHASES.replace("OUT", repr(f"{tmp}/phases"))
+        phases = json.loads(_fresh(trees[last], ["-c", code], **caches)["stderr"]
+                            .strip().splitlines()[-1])
+
+    def best(rs: list[dict]) -> dict[str, float]:
+        return {"wall_time_s": min(x["wall_time_s"] for x in rs),
+                "cpu_time_s": min(x["cpu_time_s"] for x in rs)}
+
+    return {"best": {lb: {c: best(rs) for c, rs in cmds.items()} for lb, cmds in runs.items()},
+            "floor_best": {name: best(rs) for name, rs in floor.items()},
+            "phases_wall_cpu_s": {"tree": last, **phases},
+            "runs": runs, "floor_runs": floor, "cores": os.cpu_count(),
+            "python": platform.python_version()}
 
 
 def kernel_times(trees: dict[str, Path], rounds: int, repeat: int) -> dict[str, object]:
@@ -441,7 +584,18 @@ def main() -> None:
     ap.add_argument("--kernel", type=int, metavar="ROUNDS",
                     help="only the in-process Case 1 and Case 2 times (pinv, 10 Hz) of this "
                          "tree and --baseline, alternating, ROUNDS rounds; printed as JSON")
+    ap.add_argument("--startup", type=int, metavar="ROUNDS",
+                    help="only the start-up of fresh processes (simulate paper-case2 "
+                         "--no-figures, --help, scenarios) of this tree and --baseline, "
+                         "alternating, ROUNDS rounds, with the floor and the phases of one "
+                         "simulate process; printed as JSON")
     args = ap.parse_args()
+    if args.startup:
+        trees = {"now (this tree)": ROOT}
+        if args.baseline is not None:
+            trees = {"baseline": args.baseline.resolve(), **trees}
+        print(json.dumps(startup_times(trees, args.startup), indent=1))
+        return
     if args.kernel:
         trees = {"now (this tree)": ROOT}
         if args.baseline is not None:

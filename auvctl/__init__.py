@@ -33,12 +33,17 @@ from .exceptions import (
     SimulationError,
     SingularityError,
 )
-from .params import Thruster, Vehicle, builtin_vehicles, load_vehicle
-from .thruster import ThrusterParams
-from .vehicle import VehicleModel, configuration_matrix
 
 #: Top-level names imported on first use: name -> module that defines it.
 _LAZY: dict[str, str] = {
+    # parameters and models
+    "Thruster": "auvctl.params",
+    "Vehicle": "auvctl.params",
+    "builtin_vehicles": "auvctl.params",
+    "load_vehicle": "auvctl.params",
+    "ThrusterParams": "auvctl.thruster",
+    "VehicleModel": "auvctl.vehicle",
+    "configuration_matrix": "auvctl.vehicle",
     # allocation
     "make_allocator": "auvctl.allocation",
     "AllocationProblem": "auvctl.allocation",
@@ -69,9 +74,11 @@ _LAZY: dict[str, str] = {
 }
 
 #: Subpackages and modules reachable as attributes (``auvctl.allocation``) without an import.
-_SUBMODULES = ("allocation", "allocation_analysis", "campaign", "controller", "detection",
-               "faults", "guidance", "health", "kinematics", "linear", "plotting", "report",
-               "scenario", "simulation", "strategy", "studies", "tables", "thruster_runs")
+_SUBMODULES = ("allocation", "allocation_analysis", "campaign", "config", "controller",
+               "detection", "faults", "guidance", "health", "identification", "kinematics",
+               "linear", "mass", "params", "plotting", "report", "rotor", "scenario",
+               "simulation", "strategy", "studies", "tables", "thruster", "thruster_params",
+               "thruster_runs", "vehicle")
 
 __all__ = [
     "AllocationError",
@@ -88,7 +95,6 @@ __all__ = [
     "builtin_vehicles",
     "configuration_matrix",
     "load_vehicle",
-    # loaded on first use (_LAZY)
     "make_allocator",
     "Allocator",
     "AllocationProblem",
@@ -144,5 +150,8 @@ if TYPE_CHECKING:  # for type checkers and editors: the lazy names, as if import
     from .guidance import WaypointPath
     from .health import ThrusterHealth
     from .linear import linearize_loop, linearize_thruster, linearize_vehicle
+    from .params import Thruster, Vehicle, builtin_vehicles, load_vehicle
     from .scenario import Scenario, load_scenario
     from .simulation import SimulationOptions, SimulationResult, simulate
+    from .thruster import ThrusterParams
+    from .vehicle import VehicleModel, configuration_matrix

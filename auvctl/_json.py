@@ -5,8 +5,6 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numpy as np
-
 __all__ = ["to_jsonable"]
 
 
@@ -21,6 +19,8 @@ def to_jsonable(value: Any) -> Any:
     value : Any
         The value to convert.
     """
+    import numpy as np  # here, not at the top: the CLI's parser imports this module
+
     if isinstance(value, dict):
         return {str(k): to_jsonable(v) for k, v in value.items()}
     if isinstance(value, complex | np.complexfloating):

@@ -52,18 +52,38 @@ def test_unknown_top_level_name_is_an_attribute_error():
         auvctl.nonexistent  # noqa: B018
 
 
-def test_import_auvctl_stays_light():
-    # ``import auvctl`` loads the parameters and models only (numpy); the solvers, the
-    # compiler and the plotting library load when a name that needs them is first used.
+HEAVY = ("numpy", "scipy", "cvxpy", "control", "matplotlib", "numba", "pandas",
+         "auvctl.params", "auvctl.simulation", "auvctl.allocation")
+
+
+@pytest.mark.parametrize("code", [
+    "import auvctl",
+    # what ``auvctl --help`` runs: the parser of every command
+    "from auvctl.cli import build_parser; build_parser()",
+])
+def test_import_auvctl_stays_light(code):
+    # ``import auvctl`` loads its version and exceptions only, and the command line's parser
+    # no more than the command modules: numpy, the models, the solvers, the compiler and
+    # the plotting library load when a name or a command that needs them is first used.
     import subprocess
     import sys
 
-    code = ("import sys, auvctl; print(sorted(m for m in ('scipy', 'cvxpy', 'control', "
-            "'matplotlib', 'numba', 'pandas', 'auvctl.simulation', 'auvctl.allocation') "
-            "if m in sys.modules))")
+    code += f"; import sys; print(sorted(m for m in {HEAVY!r} if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, cwd=ROOT).stdout.strip()
     assert out == "[]"
+
+
+def test_lazy_model_names_load_their_modules():
+    # the names that were imported eagerly before are the same objects through the door
+    import auvctl
+    from auvctl import params, thruster, vehicle
+
+    assert auvctl.Vehicle is params.Vehicle and auvctl.load_vehicle is params.load_vehicle
+    assert auvctl.ThrusterParams is thruster.ThrusterParams
+    assert auvctl.VehicleModel is vehicle.VehicleModel
+    assert auvctl.configuration_matrix is vehicle.configuration_matrix
+    assert auvctl.params is params and auvctl.vehicle is vehicle
 
 
 def test_lazy_names_are_all_exported():

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-from ..kinematics import DOF_NAMES
 from ._common import (
     add_failed_argument,
     add_format_arguments,
@@ -107,18 +106,22 @@ def _timed(alloc, tau, health, repeat: int):
 
 
 def allocation_tables(results, names, repeat: int, skipped: dict[str, str],
-                      verbose: bool, rows: tuple[str, ...] = DOF_NAMES,
+                      verbose: bool, rows: tuple[str, ...] | None = None,
                       units: tuple[str, ...] = ("N", "N", "N", "N m", "N m", "N m"),
                       actuator_unit: str = "N", voltages: bool = True,
                       pwm=None) -> list:
     """The tables of ``auvctl allocate``: per method thrusts and residual (and with
     ``verbose`` voltages and achieved force). ``rows``, ``units`` and ``actuator_unit``
-    name a raw problem's rows and units; it has no voltages. ``pwm``: a function from a
-    method's voltages [V] to its PWM commands [us] (a table of them follows the thrusts)."""
+    name a raw problem's rows and units (``rows`` by default the vehicle's DOFs, X Y Z K M
+    N); it has no voltages. ``pwm``: a function from a method's voltages [V] to its PWM
+    commands [us] (a table of them follows the thrusts)."""
     import numpy as np
 
     from ..allocation.setup import MET_TOL
+    from ..kinematics import DOF_NAMES
     from ..tables import Table
+
+    rows = DOF_NAMES if rows is None else rows
 
     def clean(values, tol: float = 1e-9):
         # Below the tolerance of a met demand (MET_TOL relative to the demand, the same
@@ -176,6 +179,7 @@ def run(args: argparse.Namespace) -> int:
 
     from ..allocation import ALLOCATOR_NAMES, make_allocator
     from ..exceptions import InputError, ParameterError
+    from ..kinematics import DOF_NAMES
     from ..params import load_vehicle
 
     fmt = output_format(args)

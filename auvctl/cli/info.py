@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import argparse
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from ._common import (
     add_format_arguments,
@@ -15,6 +14,9 @@ from ._common import (
     terminal_width,
     vehicle_arg,
 )
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -35,6 +37,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def vehicle_summary(name_or_path: str) -> dict:
     """Everything ``auvctl info`` shows, as a dict of plain values (SI units)."""
+    import numpy as np
+
     from ..params import load_vehicle
     from ..vehicle import VehicleModel
 
@@ -76,12 +80,16 @@ def vehicle_summary(name_or_path: str) -> dict:
 
 def _snap(values, scale: float) -> np.ndarray:
     """Round-off below 1e-12 of ``scale`` shown as exact zero (no ``-0`` on screen)."""
+    import numpy as np
+
     a = np.asarray(values, dtype=float)
     return np.where(np.abs(a) <= 1e-12 * scale, 0.0, a) + 0.0
 
 
 def info_tables(s: dict) -> list:
     """The thruster table and the matrices M and B of :func:`vehicle_summary` as Tables."""
+    import numpy as np
+
     from ..tables import Table
 
     dofs = ["X", "Y", "Z", "K", "M", "N"]
