@@ -51,6 +51,10 @@ COMMANDS: list[str] = [
 EXIT_ERROR = 2
 #: Exit status for an unexpected exception, which is a bug (one line on standard error).
 EXIT_INTERNAL = 3
+#: Allocations between two collections of the youngest generation in the command-line
+#: process (:func:`main`; Python's default is 700). Garbage in cycles then waits for at
+#: most this many new objects (a few MB), which no command notices.
+GC_THRESHOLD = 10_000
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -73,13 +77,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status (0 on success).
 
     Without ``argv`` it runs as the process itself (the ``auvctl`` script,
-    ``python -m auvctl``), which exits when it returns: every object it made is then
-    frozen for the garbage collector (:func:`gc.freeze`), so the interpreter's last
-    collection at exit does not walk them. Those are mostly Numba's registries of
-    implementations that a compiled run loads (over 100,000 objects; the walk
-    took about 0.2 s of a 2 s ``auvctl simulate``). Nothing is lost by it: the process ends
-    next, its files are closed by then, and ``atexit`` handlers run as before.
+    ``python -m auvctl``), and tunes Python's cyclic garbage collector for a process that
+    builds a large, long-lived heap once (Numba's registries of implementations, which a
+    compiled run loads: over 100,000 objects) and then exits:
+
+    - the collection of the youngest generation waits for :data:`GC_THRESHOLD`
+      allocations instead of Python's 700, so the collector does not walk the growing
+      heap some 270 times while Numba loads (0.12 s of a fresh ``auvctl simulate``; 0.05 s
+      with it);
+    - when the command returns, every object is frozen (:func:`gc.freeze`), so the
+      interpreter's last collection at exit does not walk them (0.2 s). Nothing is lost
+      by it: the process ends next, its files are closed by then, and ``atexit`` handlers
+      run as before.
     """
+    if argv is None:
+        gc.set_threshold(max(gc.get_threshold()[0], GC_THRESHOLD), *gc.get_threshold()[1:])
     try:
         return _run(argv)
     finally:
