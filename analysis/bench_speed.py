@@ -167,6 +167,11 @@ FLOORS = {
     "import numba; CPU target refreshed": (
         "import numba; from numba.core.registry import cpu_target; "
         "cpu_target.target_context.refresh()"),
+    # the same with the garbage collector tuned as the command line tunes it (cli.main)
+    "the same, collector as in the CLI": (
+        "import gc; gc.set_threshold(10000, *gc.get_threshold()[1:]); import numba; "
+        "from numba.core.registry import cpu_target; cpu_target.target_context.refresh(); "
+        "gc.freeze()"),
 }
 
 #: Timers around the steps of one ``auvctl simulate paper-case2 --no-figures`` process:
@@ -211,9 +216,10 @@ def dispatcher(self):
                                     CA.Cache._load_overload)
     return first(self)
 J.Compiled.dispatcher = dispatcher
+sys.argv = ["auvctl", "simulate", "paper-case2", "--no-figures", "--out", OUT, "--overwrite",
+            "--no-progress"]
 with contextlib.redirect_stdout(io.StringIO()):
-    status = C.main(["simulate", "paper-case2", "--no-figures", "--out", OUT, "--overwrite",
-                     "--no-progress"])
+    status = C.main()  # as the process itself (what the auvctl script calls)
 add("in the process, up to its exit", T0)
 print(json.dumps(phases), file=sys.stderr)
 sys.exit(status)
