@@ -99,3 +99,22 @@ def test_cli_errors_are_one_line(tmp_path, args, message):
     assert "Traceback" not in res.stderr
     assert res.stderr.strip().count("\n") == 0
     assert message in res.stderr
+
+
+def test_process_tunes_the_garbage_collector_and_a_caller_keeps_its_own():
+    # Run as the process itself (no argv), the command line raises the youngest
+    # generation's threshold and freezes its objects at the end (auvctl.cli.main); called
+    # from Python with argv, it leaves the caller's collector as it was.
+    import gc
+
+    from auvctl.cli import GC_THRESHOLD
+
+    code = ("import gc, sys; from auvctl.cli import main; sys.argv = ['auvctl', 'scenarios']; "
+            "status = main(); print(status, gc.get_threshold()[0], gc.get_freeze_count() > 0, "
+            "file=sys.stderr)")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert res.stderr.split() == ["0", str(GC_THRESHOLD), "True"]
+    before = gc.get_threshold(), gc.get_freeze_count()
+    assert main(["scenarios"]) == 0
+    assert (gc.get_threshold(), gc.get_freeze_count()) == before

@@ -90,8 +90,9 @@ def main(argv: Sequence[str] | None = None) -> int:
       by it: the process ends next, its files are closed by then, and ``atexit`` handlers
       run as before.
     """
-    if argv is None:
-        gc.set_threshold(max(gc.get_threshold()[0], GC_THRESHOLD), *gc.get_threshold()[1:])
+    young, *older = gc.get_threshold()
+    if argv is None and 0 < young < GC_THRESHOLD:  # 0: collection switched off, kept so
+        gc.set_threshold(GC_THRESHOLD, *older)
     try:
         return _run(argv)
     finally:
