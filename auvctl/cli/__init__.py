@@ -14,6 +14,7 @@ line, and exits with 128 + the signal's number (130 for Ctrl-C, 143 for SIGTERM)
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import os
 import sys
@@ -50,6 +51,10 @@ COMMANDS: list[str] = [
 EXIT_ERROR = 2
 #: Exit status for an unexpected exception, which is a bug (one line on standard error).
 EXIT_INTERNAL = 3
+#: Allocations between two collections of the youngest generation in the command-line
+#: process (:func:`main`; Python's default is 700). Garbage in cycles then waits for at
+#: most this many new objects (a few MB), which no command notices.
+GC_THRESHOLD = 10_000
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -69,7 +74,33 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit status (0 on success)."""
+    """Run the command line; return the exit status (0 on success).
+
+    Without ``argv`` it runs as the process itself (the ``auvctl`` script,
+    ``python -m auvctl``), and tunes Python's cyclic garbage collector for a process that
+    builds a large, long-lived heap once (Numba's registries of implementations, which a
+    compiled run loads: over 100,000 objects) and then exits:
+
+    - the collection of the youngest generation waits for :data:`GC_THRESHOLD`
+      allocations instead of Python's 700, so the collector does not walk the growing
+      heap some 270 times while Numba loads (0.12 s of a fresh ``auvctl simulate``; 0.05 s
+      with it);
+    - when the command returns, every object is frozen (:func:`gc.freeze`), so the
+      interpreter's last collection at exit does not walk them (0.2 s). Nothing is lost
+      by it: the process ends next, its files are closed by then, and ``atexit`` handlers
+      run as before.
+    """
+    young, *older = gc.get_threshold()
+    if argv is None and 0 < young < GC_THRESHOLD:  # 0: collection switched off, kept so
+        gc.set_threshold(GC_THRESHOLD, *older)
+    try:
+        return _run(argv)
+    finally:
+        if argv is None:
+            gc.freeze()
+
+
+def _run(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
