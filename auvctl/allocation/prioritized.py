@@ -45,6 +45,13 @@ removed) and the objective divided by ``T_ref^2`` as in :mod:`auvctl.allocation.
 Statuses are those of :mod:`auvctl.allocation.result`; a DAQP failure at any level gives
 status ``"fallback"`` with the clipped pseudo-inverse's thrusts, and the message names the
 level.
+
+In the compiled closed loop (:mod:`auvctl.simulation.kernel`) and in
+:meth:`~auvctl.allocation.Allocator.allocate_batch`, the same stages of each health state
+(:meth:`PrioritizedAllocator.priority_form`) are solved by the exact active-set solver of
+:mod:`auvctl.allocation.priority_qp`, written for Numba; where it gives up, that demand is
+allocated here, with DAQP. DAQP, level by level, is the independent reference it is tested
+against (``tests/test_priority_qp.py``).
 """
 
 from __future__ import annotations
@@ -57,10 +64,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._linalg import range_and_left_null
 from ..exceptions import InputError
+from ..health import ThrusterHealth
 from ..kinematics import DOF_NAMES
 from ..params import Vehicle
 from .base import Allocator
 from .pinv import weighted_pinv
+from .priority_qp import PRIORITY_FAILED, priority_data, prioritized_thrusts_batch
 from .problem import AllocationProblem
 from .setup import MET_TOL, AllocationSetup
 
@@ -250,6 +259,58 @@ class PrioritizedAllocator(Allocator):
         s.data["levels"] = [list(lv) for lv in active]
         # Final step: min x^T diag(w S^2) x / T_ref^2 -> Hessian 2 diag(w S^2) / T_ref^2.
         s.data["H_norm"] = np.diag(2.0 * self.weights[J] * S ** 2 / self.T_ref ** 2)
+
+    def priority_form(self, health: ThrusterHealth | None = None) -> NDArray[np.float64] | None:
+        """The stages of one health state for the compiled solver, or None.
+
+        :func:`auvctl.allocation.priority_qp.priority_data` of the health state (kept per
+        health state, so its working set carries over between calls). None when DAQP's
+        settings were changed from :data:`PRIORITY_DAQP_SETTINGS` (the compiled solver has
+        its own, fixed tolerances), so that such a run keeps DAQP.
+
+        Parameters
+        ----------
+        health : ThrusterHealth, optional
+            Health state; healthy if omitted.
+        """
+        if self.settings != PRIORITY_DAQP_SETTINGS:
+            return None
+        s = self.setup(health)
+        d = s.data
+        if "priority_qp" not in d:
+            J, m = s.idx, self.m
+            S = np.ones(m)
+            xl, xu, A, wf = np.zeros(m), np.zeros(m), np.zeros((self.n, m)), np.zeros(m)
+            S[J], xl[J], xu[J], A[:, J] = d["S"], d["xl"], d["xu"], d["A"]
+            wf[J] = np.sqrt(self.weights[J]) * d["S"] / self.T_ref
+            working = np.zeros(m, dtype=bool)
+            working[J] = True
+            d["priority_qp"] = priority_data(
+                P=d["P"], B=self.B, A=A, dof_weights=self.dof_weights, levels=d["levels"],
+                S=S, xl=xl, xu=xu, working=working, final_weights=wf, T_ref=self.T_ref)
+        return d["priority_qp"]
+
+    def _solve_batch(self, taus: NDArray[np.float64], s: AllocationSetup
+                     ) -> tuple[NDArray[np.float64], list[str | None], list[str], list[str]]:
+        """Every demand in one compiled call
+        (:func:`auvctl.allocation.priority_qp.prioritized_thrusts_batch`, each warm started
+        from the one before); a demand the compiled solver gives up on, and every demand when
+        DAQP's settings were changed, goes to DAQP (:meth:`_solve`)."""
+        data = self.priority_form(s.health)
+        if data is None:
+            return super()._solve_batch(taus, s)
+        N = len(taus)
+        thrust = np.empty((N, self.m))
+        codes = np.empty(N, dtype=np.int64)
+        prioritized_thrusts_batch(np.ascontiguousarray(taus, dtype=float), data, s.lb, s.ub,
+                                  thrust, codes)
+        statuses: list[str | None] = [None] * N
+        messages = [""] * N
+        solver = ["pseudo-inverse within bounds" if c == 0 else "optimal (compiled active set)"
+                  for c in codes.tolist()]
+        for k in np.flatnonzero(codes == PRIORITY_FAILED):
+            thrust[k], statuses[k], messages[k], solver[k] = self._solve(taus[k], s)
+        return thrust, statuses, messages, solver
 
     def _fallback(self, tau: NDArray[np.float64], s: AllocationSetup, why: str, raw: str
                   ) -> tuple[NDArray[np.float64], str, str, str]:
