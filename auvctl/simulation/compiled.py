@@ -46,15 +46,17 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
     feedback (``feedback_gain()``: the reconfigurable LQR, its gain taken anew at each
     declared health change) and a linear allocator
     (:meth:`~auvctl.allocation.Allocator.linear_form`) or the bounded least-squares QP
-    (``qp_form()``: ``fast-qp``, solved by :mod:`auvctl.allocation.box_qp`) run compiled,
+    (``qp_form()``: ``fast-qp``, solved by :mod:`auvctl.allocation.box_qp`) or the
+    prioritised QP (``priority_form()``: ``prioritized-qp``, solved by
+    :mod:`auvctl.allocation.priority_qp`) run compiled,
     one call per stretch of constant estimate (cut about 200 times for the progress
     report); an instant the QP solver gives up on is allocated from Python. Otherwise the
     estimator, guidance, controller and allocator that are Python objects are called from
-    Python once per control instant, between compiled control intervals (the prioritised
-    QP and every guidance but the precomputed path, e.g. ``paper-case2-ftc``'s fault-aware
-    guidance, run so). Only the thrusts and voltages are taken from the allocation in the
-    loop; the achieved force, residual, saturation flags
-    and status are computed afterwards, per health state, for the whole run at once.
+    Python once per control instant, between compiled control intervals (every guidance
+    but the precomputed path, e.g. ``paper-case2-ftc``'s fault-aware guidance, runs so).
+    Only the thrusts and voltages are taken from the allocation in the loop; the achieved
+    force, residual, saturation flags and status are computed afterwards, per health
+    state, for the whole run at once.
 
     Parameters
     ----------
@@ -140,14 +142,18 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
     spans: list[tuple[int, int, AllocationSetup]] = []  # rows [a, b) allocated with a setup
     linear_form = getattr(run.allocator, "linear_form", None)  # duck-typed allocators lack it
     qp_form = getattr(run.allocator, "qp_form", None)
+    priority_form = getattr(run.allocator, "priority_form", None)
     compiled = ((paper or feedback_gain is not None)
                 and isinstance(run.estimator, OracleHealthEstimator))
     form = linear_form() if linear_form is not None and compiled else None
-    use_qp = (form is None and compiled and qp_form is not None
+    use_prio = (form is None and compiled and priority_form is not None
+                and priority_form() is not None)
+    use_qp = (form is None and not use_prio and compiled and qp_form is not None
               and qp_form() is not None)
     c_tau = cols["tau_demand"]
-    if form is not None or use_qp:
-        fl = flags | (kernel.FLAG_ALLOCATE_QP if use_qp else kernel.FLAG_ALLOCATE_SCALE
+    if form is not None or use_qp or use_prio:
+        fl = flags | (kernel.FLAG_ALLOCATE_QP if use_qp else kernel.FLAG_ALLOCATE_PRIORITY
+                      if use_prio else kernel.FLAG_ALLOCATE_SCALE
                       if form[1] else kernel.FLAG_ALLOCATE_CLIP)
         if feedback_gain is not None:
             fl |= kernel.FLAG_STATE_FEEDBACK
@@ -173,6 +179,8 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
             data = _allocation_data(setup)
             if use_qp:
                 G, qp = qp_form(health)
+            elif use_prio:
+                G, qp = no_gain, priority_form(health)
             else:
                 G, qp = np.ascontiguousarray(linear_form(health)[0], dtype=float), no_qp
             k = advance(k0, k1, fl, zeros, zeros, G, data, qp)

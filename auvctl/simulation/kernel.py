@@ -9,7 +9,9 @@ one the Python API evaluates). Python calls it through :func:`run_intervals`:
 
 - :func:`linear_allocation` -- ``T = G tau`` scaled or clipped to the bounds, and the
   voltage map (the pseudo-inverse and closed-form allocators of :mod:`auvctl.allocation`);
-  the bounded least-squares QP (``fast-qp``) is :func:`auvctl.allocation.box_qp.qp_thrusts`;
+  the bounded least-squares QP (``fast-qp``) is :func:`auvctl.allocation.box_qp.qp_thrusts`,
+  the prioritised QP (``prioritized-qp``)
+  :func:`auvctl.allocation.priority_qp.prioritized_thrusts`;
 
 - :func:`advance_piece` -- RK4 on the vehicle with the thrust taken at each stage time
   from the exact rotor solution, and the electrical energy by Simpson's rule;
@@ -49,6 +51,7 @@ import numpy as np
 
 from .._jit import jit, jit_inline
 from ..allocation.box_qp import QP_FAILED, qp_thrusts
+from ..allocation.priority_qp import PRIORITY_FAILED, prioritized_thrusts
 from ..controller import LAW_OUTPUTS, paper_law, state_feedback_law
 from ..rotor import (
     armature_current_coef,
@@ -95,12 +98,13 @@ from .kernel_layout import (  # the P_*/A_* indices are compiled in as constants
 #: The model modules whose compiled functions the loop below compiles in (directly or
 #: through each other), relative to the package root.
 MODEL_SOURCES = ("kinematics.py", "rotor.py", "vehicle.py", "controller.py",
-                 "allocation/box_qp.py", "simulation/kernel_layout.py")
+                 "allocation/box_qp.py", "allocation/priority_qp.py",
+                 "simulation/kernel_layout.py")
 
 #: SHA-256 of the sources of :data:`MODEL_SOURCES` (:func:`auvctl._jit.source_digest`),
 #: which the loop below compiles in (see the module docstring);
 #: ``tests/test_simulation_kernel.py`` says when it no longer matches.
-PRIMITIVES_SHA256 = "1ebb7458f3f60cfe3b1b84f602e3c565703a2a1d6a1bdea5d02e8166d6415a4d"
+PRIMITIVES_SHA256 = "9b70e269c50144170ac2ff103108c4a0ec2db507cf24cce9f6cfd31f91b85311"
 
 __all__ = [
     "PRIMITIVES_SHA256",
@@ -131,14 +135,18 @@ FLAG_ALLOCATE_QP = 32
 #: :func:`auvctl.controller.state_feedback_law` with the gain ``K_fb`` (the demand of row
 #: ``k0`` is computed again at the start of the call, with this call's gain).
 FLAG_STATE_FEEDBACK = 64
+#: The allocator is the prioritised QP, solved by
+#: :func:`auvctl.allocation.priority_qp.prioritized_thrusts` on ``qp`` (its
+#: :func:`~auvctl.allocation.priority_qp.priority_data`).
+FLAG_ALLOCATE_PRIORITY = 128
 
 # -- divergence codes returned by :func:`run_intervals` (0: none) ---------------------------
 DIVERGED_NONFINITE = 1
 DIVERGED_SPEED = 2
 DIVERGED_RATE = 3
 DIVERGED_PITCH = 4
-#: Not a divergence: the QP solver gave up at instant ``k`` (``state``'s last entry), whose
-#: allocation is left to Python before the loop goes on from ``k``.
+#: Not a divergence: the QP solver (either) gave up at instant ``k`` (``state``'s last
+#: entry), whose allocation is left to Python before the loop goes on from ``k``.
 QP_STOPPED = 5
 
 
@@ -459,7 +467,9 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
 
     1. with ``FLAG_ALLOCATE_CLIP``/``_SCALE`` the demand is allocated by
        :func:`linear_allocation`, with ``FLAG_ALLOCATE_QP`` by
-       :func:`~auvctl.allocation.box_qp.qp_thrusts` and the voltage map; otherwise the thrust
+       :func:`~auvctl.allocation.box_qp.qp_thrusts` and the voltage map, with
+       ``FLAG_ALLOCATE_PRIORITY`` by
+       :func:`~auvctl.allocation.priority_qp.prioritized_thrusts`; otherwise the thrust
        commands come from ``T_in`` (Python's allocator, one instant per call) and the
        voltages from ``V_in`` or, with ``FLAG_VOLTAGE_FROM_THRUST``, from the thrusts
        through ``alloc``'s voltage map;
@@ -498,9 +508,10 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
         Divergence guards: max speed [m/s], max rate [rad/s], max ``|pitch|`` [rad].
     log : (K + 1, columns) ndarray
         The log (:func:`log_columns`).
-    qp : (m + 4, m) ndarray
-        The QP of ``FLAG_ALLOCATE_QP`` (:func:`auvctl.allocation.box_qp.qp_data`; its working
-        set is updated), else ignored.
+    qp : (m + 4, m) or (1, L) ndarray
+        The QP of ``FLAG_ALLOCATE_QP`` (:func:`auvctl.allocation.box_qp.qp_data`) or of
+        ``FLAG_ALLOCATE_PRIORITY`` (:func:`auvctl.allocation.priority_qp.priority_data`);
+        its working set is updated; else ignored.
     K_fb : (6, 12) ndarray
         The gain of ``FLAG_STATE_FEEDBACK``, else ignored.
 
@@ -526,6 +537,7 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
     scale = (flags & FLAG_ALLOCATE_SCALE) != 0
     compiled_alloc = (flags & (FLAG_ALLOCATE_CLIP | FLAG_ALLOCATE_SCALE)) != 0
     qp_alloc = (flags & FLAG_ALLOCATE_QP) != 0
+    prio_alloc = (flags & FLAG_ALLOCATE_PRIORITY) != 0
     paper = (flags & FLAG_PAPER_CONTROLLER) != 0
     feedback = (flags & FLAG_STATE_FEEDBACK) != 0
     start = (flags & FLAG_START) != 0
@@ -552,6 +564,13 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
             for j in range(6):
                 tau[j] = log[k, c_tau + j]
             if qp_thrusts(tau, G, qp, alloc[A_LB], alloc[A_UB], T) == QP_FAILED:
+                state[12 + m + 1] = k
+                return QP_STOPPED
+            _voltages(T, alloc, V)
+        elif prio_alloc:
+            for j in range(6):
+                tau[j] = log[k, c_tau + j]
+            if prioritized_thrusts(tau, qp, alloc[A_LB], alloc[A_UB], T) == PRIORITY_FAILED:
                 state[12 + m + 1] = k
                 return QP_STOPPED
             _voltages(T, alloc, V)
