@@ -62,6 +62,9 @@ __all__ = [
     "control_law_detailed",
     "paper_law",
     "state_feedback_law",
+    "tracking_error",
+    "lti_law",
+    "lti_data",
     "LAW_OUTPUTS",
     "KINEMATICS_SHA256",
     "linear_gains",
@@ -304,6 +307,136 @@ def state_feedback_law(x: np.ndarray, eta_ref: np.ndarray, K: np.ndarray,
         for j in range(12):
             acc += K[i, j] * s[j]
         out[i] = -acc
+
+
+@jit
+def tracking_error(x: np.ndarray, eta_ref: np.ndarray, u: np.ndarray) -> None:
+    """The input of a state-space controller: the tracking error in the body axes, then
+    (if ``u`` has 12 entries) the body velocity.
+
+    ``u[:6] = [J1^T (p_ref - p), phi_ref - phi, theta_ref - theta, wrap(psi_ref - psi)]``
+    (``J1``: Fossen 2021 Eq. 2.18; the heading error wrapped to ``(-pi, pi]``), ``u[6:12] =
+    nu`` -- what :class:`auvctl.linear.adapters.LTIController` feeds its system.
+
+    Parameters
+    ----------
+    x : (12,) ndarray
+        Pose [m, rad] and body velocity [m/s, rad/s].
+    eta_ref : (6,) ndarray
+        Pose reference [m, rad].
+    u : (6,) or (12,) ndarray
+        Filled with the error [m, m, m, rad, rad, rad] (and ``nu`` [m/s, rad/s]).
+    """
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = j1_entries(
+        math.cos(x[3]), math.sin(x[3]), math.cos(x[4]), math.sin(x[4]), math.cos(x[5]),
+        math.sin(x[5]))
+    d0 = eta_ref[0] - x[0]
+    d1 = eta_ref[1] - x[1]
+    d2 = eta_ref[2] - x[2]
+    u[0] = R00 * d0 + R10 * d1 + R20 * d2
+    u[1] = R01 * d0 + R11 * d1 + R21 * d2
+    u[2] = R02 * d0 + R12 * d1 + R22 * d2
+    u[3] = eta_ref[3] - x[3]
+    u[4] = eta_ref[4] - x[4]
+    u[5] = wrap(eta_ref[5] - x[5])
+    if u.shape[0] == 12:
+        for j in range(6):
+            u[6 + j] = x[6 + j]
+
+
+@jit
+def lti_law(x: np.ndarray, eta_ref: np.ndarray, ctrl: np.ndarray, k: int,
+            out: np.ndarray) -> bool:
+    """One control instant of a discrete state-space controller, ``tau = C x_c + D u``.
+
+    At instant ``k`` the controller state first advances over the interval before,
+    ``x_c <- A_d x_c + B_d u_prev`` (not at the first instant), then ``u`` is
+    :func:`tracking_error` and ``tau = C x_c + D u`` -- the update of
+    :meth:`auvctl.linear.adapters.LTIController.force` (a continuous system enters as its
+    zero-order-hold discretisation over the control period).
+
+    Parameters
+    ----------
+    x : (12,) ndarray
+        Pose [m, rad] and body velocity [m/s, rad/s].
+    eta_ref : (6,) ndarray
+        Pose reference [m, rad].
+    ctrl : ndarray
+        :func:`lti_data`; its state, last input and last instant are updated.
+    k : int
+        The control instant; nothing is done (False returned) if ``k`` is not after the
+        last instant computed, so that each instant advances the state once.
+    out : (>= 6,) ndarray
+        ``tau`` [N, N m] into its first six entries.
+
+    Returns
+    -------
+    bool
+        Whether ``tau`` was computed.
+    """
+    nc = int(ctrl[0, 0])
+    ni = int(ctrl[0, 1])
+    if ctrl[0, 2] >= k:
+        return False
+    r_state = nc + 7
+    if ctrl[0, 2] >= 0.0:  # not the first instant: x_c <- A_d x_c + B_d u_prev
+        xn = np.empty(nc)
+        for i in range(nc):
+            s = 0.0
+            for j in range(nc + ni):
+                s += ctrl[1 + i, j] * ctrl[r_state, j]
+            xn[i] = s
+        for i in range(nc):
+            ctrl[r_state, i] = xn[i]
+    u = np.empty(ni)
+    tracking_error(x, eta_ref, u)
+    for j in range(ni):
+        ctrl[r_state, nc + j] = u[j]
+    for i in range(6):
+        s = 0.0
+        for j in range(nc + ni):
+            s += ctrl[1 + nc + i, j] * ctrl[r_state, j]
+        out[i] = s
+    ctrl[0, 2] = k
+    return True
+
+
+def lti_data(Ad: ArrayLike, Bd: ArrayLike, C: ArrayLike, D: ArrayLike, x: ArrayLike,
+             u_prev: ArrayLike | None = None, k_last: int = -1) -> NDArray[np.float64]:
+    """A discrete state-space controller packed for :func:`lti_law`.
+
+    Parameters
+    ----------
+    Ad, Bd : (nc, nc), (nc, ni) array_like
+        State update over one control period (``ni`` = 6 or 12 inputs).
+    C, D : (6, nc), (6, ni) array_like
+        Output ``tau`` [N, N m].
+    x : (nc,) array_like
+        Controller state at the instant ``k_last`` (or the initial state).
+    u_prev : (ni,) array_like, optional
+        Input at ``k_last``; zeros by default.
+    k_last : int, default -1
+        Last instant computed (-1: none yet; the first call does not advance the state).
+
+    Returns
+    -------
+    (nc + 8, max(nc + ni, 3)) ndarray
+        Row 0 ``[nc, ni, k_last]``, rows ``1..nc`` ``[A_d | B_d]``, the next 6 ``[C | D]``,
+        row ``nc + 7`` ``[x_c | u_prev]``.
+    """
+    Ad, Bd, C, D = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (Ad, Bd, C, D))
+    ni = D.shape[1]
+    nc = np.size(x)
+    out = np.zeros((nc + 8, max(nc + ni, 3)))
+    out[0, :3] = nc, ni, k_last
+    if nc:
+        out[1:1 + nc, :nc], out[1:1 + nc, nc:nc + ni] = Ad.reshape(nc, nc), Bd.reshape(nc, ni)
+        out[1 + nc:7 + nc, :nc] = C.reshape(6, nc)
+        out[nc + 7, :nc] = np.asarray(x, dtype=float)
+    out[1 + nc:7 + nc, nc:nc + ni] = D
+    if u_prev is not None:
+        out[nc + 7, nc:nc + ni] = np.asarray(u_prev, dtype=float)
+    return out
 
 
 def control_law_detailed(

@@ -40,8 +40,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..controller import lti_data, tracking_error
 from ..exceptions import InputError, SimulationError
-from ..kinematics import rotation_matrix, wrap_angle
 
 __all__ = ["LTIController", "FunctionController", "is_lti"]
 
@@ -134,15 +134,54 @@ class LTIController:
 
     def inputs(self, eta: NDArray[np.float64], nu: NDArray[np.float64],
                eta_ref: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The LTI system's input at one instant (see the module docstring)."""
-        eta = np.asarray(eta, dtype=float)
-        eta_ref = np.asarray(eta_ref, dtype=float)
-        R = rotation_matrix(*eta[3:6])  # J1, Fossen 2021 Eq. 2.18
-        e = np.empty(6)
-        e[:3] = R.T @ (eta_ref[:3] - eta[:3])
-        e[3:5] = eta_ref[3:5] - eta[3:5]
-        e[5] = wrap_angle(eta_ref[5] - eta[5])
-        return np.concatenate([e, np.asarray(nu, dtype=float)]) if self.n_inputs == 12 else e
+        """The LTI system's input at one instant (see the module docstring;
+        :func:`auvctl.controller.tracking_error`)."""
+        x = np.concatenate([np.asarray(eta, dtype=float), np.asarray(nu, dtype=float)])
+        u = np.empty(self.n_inputs)
+        tracking_error(x, np.ascontiguousarray(eta_ref, dtype=float), u)
+        return u
+
+    def compiled_form(self, periods: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        """The controller for the compiled closed loop over control intervals of the
+        given lengths, or None.
+
+        :func:`auvctl.controller.lti_data` of the state after :meth:`reset`: for a discrete
+        system its
+        matrices, for a continuous one its zero-order hold over the control period (what
+        :meth:`force` uses). None -- the loop then calls :meth:`force` from Python --
+        when the intervals are not all the one the update is for (a discrete system's
+        ``dt`` differing from them, which :meth:`force` reports; a continuous system's
+        shorter last interval).
+
+        Parameters
+        ----------
+        periods : (K,) ndarray
+            Lengths of the control intervals [s].
+        """
+        periods = np.asarray(periods, dtype=float)
+        if periods.size == 0:
+            return None
+        if self.dt:
+            if np.any(np.abs(periods - self.dt) > DT_TOL * self.dt):
+                return None
+            Ad, Bd = self.A, self.B
+        else:
+            keys = {round(float(h), 12) for h in periods}
+            if len(keys) != 1 or not periods[0] > 0:
+                return None
+            Ad, Bd = self._hold(float(periods[0]))
+        # From the state of reset() (simulate resets the controller before a run): the
+        # first instant does not advance it.
+        return lti_data(Ad, Bd, self.C, self.D, self.x)
+
+    def take_compiled_state(self, ctrl: NDArray[np.float64], t_last: float) -> None:
+        """Take over the state a compiled run left in ``ctrl`` (:meth:`compiled_form`),
+        its last instant at ``t_last`` [s], as if :meth:`force` had run there."""
+        n = self.A.shape[0]
+        if ctrl[0, 2] >= 0:
+            self.x = ctrl[n + 7, :n].copy()
+            self._u = ctrl[n + 7, n:n + self.n_inputs].copy()
+            self._t = float(t_last)
 
     def force(self, t: float, eta: NDArray[np.float64], nu: NDArray[np.float64],
               eta_ref: NDArray[np.float64]) -> NDArray[np.float64]:

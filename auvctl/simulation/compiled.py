@@ -42,9 +42,10 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
 
     The plant and the log always run compiled. On a precomputed
     :class:`~auvctl.guidance.WaypointPath` reference with the oracle's health estimate,
-    the paper's controller (:class:`~auvctl.controller.PaperController`) or a static state
+    the paper's controller (:class:`~auvctl.controller.PaperController`), a static state
     feedback (``feedback_gain()``: the reconfigurable LQR, its gain taken anew at each
-    declared health change) and a linear allocator
+    declared health change) or a state-space controller (``compiled_form()``:
+    :class:`~auvctl.linear.adapters.LTIController`, its discrete update) and a linear allocator
     (:meth:`~auvctl.allocation.Allocator.linear_form`) or the bounded least-squares QP
     (``qp_form()``: ``fast-qp``, solved by :mod:`auvctl.allocation.box_qp`) or the
     prioritised QP (``priority_form()``: ``prioritized-qp``, solved by
@@ -93,6 +94,11 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
     # each declared health state (auvctl.controller.state_feedback_law).
     feedback_gain = None if paper or not run.time_only else getattr(
         run.controller, "feedback_gain", None)
+    # A state-space controller (auvctl.linear.adapters.LTIController) runs compiled too, as
+    # its discrete update (auvctl.controller.lti_law), when it has one for these intervals.
+    lti_form = None if paper or feedback_gain is not None or not run.time_only else getattr(
+        run.controller, "compiled_form", None)
+    ctrl = lti_form(np.diff(t_grid)) if lti_form is not None else None
     g = run.controller.gains if paper else ControllerGains()
     gains = g.vector()
     limits = np.array([options.max_speed, options.max_rate, options.max_pitch])
@@ -108,7 +114,7 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
     flags = kernel.FLAG_PAPER_CONTROLLER if paper else 0
 
     no_qp = np.zeros((m + 4, m))
-    K_fb = np.zeros((6, 12))
+    K_fb = np.zeros((6, 12)) if ctrl is None else ctrl
 
     def advance(k0: int, k1: int, fl: int, V: NDArray, T: NDArray, G: NDArray,
                 data: NDArray, qp: NDArray = no_qp) -> int:
@@ -143,7 +149,7 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
     linear_form = getattr(run.allocator, "linear_form", None)  # duck-typed allocators lack it
     qp_form = getattr(run.allocator, "qp_form", None)
     priority_form = getattr(run.allocator, "priority_form", None)
-    compiled = ((paper or feedback_gain is not None)
+    compiled = ((paper or feedback_gain is not None or ctrl is not None)
                 and isinstance(run.estimator, OracleHealthEstimator))
     form = linear_form() if linear_form is not None and compiled else None
     use_prio = (form is None and compiled and priority_form is not None
@@ -157,6 +163,8 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
                       if form[1] else kernel.FLAG_ALLOCATE_CLIP)
         if feedback_gain is not None:
             fl |= kernel.FLAG_STATE_FEEDBACK
+        if ctrl is not None:
+            fl |= kernel.FLAG_LTI_CONTROLLER
         told = None  # the health the state feedback was last redesigned for
         cuts = {0, K + 1} | set(range(report_every, K + 1, report_every))
         cuts |= {int(np.searchsorted(t_grid, tc, side="left"))
@@ -195,6 +203,10 @@ def loop_compiled(run: Run, y: list[float], n: NDArray
             spans.append((k0, k1, setup))
             if k1 % report_every == 0 or k1 == K + 1:
                 report(k1)
+        if ctrl is not None:  # the controller's state as its force() would have left it
+            last = int(ctrl[0, 2])
+            if last >= 0:
+                run.controller.take_compiled_state(ctrl, float(t_grid[last]))
     else:
         c_n, c_meas, c_V = cols["n"], cols["measured_current"], cols["voltage"]
         oracle = isinstance(run.estimator, OracleHealthEstimator)

@@ -4,7 +4,8 @@ This module holds the numeric core of :func:`auvctl.simulation.simulate`'s defau
 integrator (``"zoh-exact"``), compiled with Numba (:func:`auvctl._jit.jit`: compiled once
 per install, then loaded from the cache), built on the compiled model functions themselves:
 the rotor of :mod:`auvctl.rotor`, the vehicle's right-hand side of :mod:`auvctl.vehicle`,
-the paper's law of :mod:`auvctl.controller` (so every equation the loop evaluates is the
+the paper's law, the state feedback and the state-space controller of
+:mod:`auvctl.controller` (so every equation the loop evaluates is the
 one the Python API evaluates). Python calls it through :func:`run_intervals`:
 
 - :func:`linear_allocation` -- ``T = G tau`` scaled or clipped to the bounds, and the
@@ -52,7 +53,7 @@ import numpy as np
 from .._jit import jit, jit_inline
 from ..allocation.box_qp import QP_FAILED, qp_thrusts
 from ..allocation.priority_qp import PRIORITY_FAILED, prioritized_thrusts
-from ..controller import LAW_OUTPUTS, paper_law, state_feedback_law
+from ..controller import LAW_OUTPUTS, lti_law, paper_law, state_feedback_law
 from ..rotor import (
     armature_current_coef,
     directional_law,
@@ -104,7 +105,7 @@ MODEL_SOURCES = ("kinematics.py", "rotor.py", "vehicle.py", "controller.py",
 #: SHA-256 of the sources of :data:`MODEL_SOURCES` (:func:`auvctl._jit.source_digest`),
 #: which the loop below compiles in (see the module docstring);
 #: ``tests/test_simulation_kernel.py`` says when it no longer matches.
-PRIMITIVES_SHA256 = "9b70e269c50144170ac2ff103108c4a0ec2db507cf24cce9f6cfd31f91b85311"
+PRIMITIVES_SHA256 = "84561ce86530f0507cc0259c1a40c46d70e0aa02f2c6689176f4ede3fb4f63dd"
 
 __all__ = [
     "PRIMITIVES_SHA256",
@@ -139,6 +140,10 @@ FLAG_STATE_FEEDBACK = 64
 #: :func:`auvctl.allocation.priority_qp.prioritized_thrusts` on ``qp`` (its
 #: :func:`~auvctl.allocation.priority_qp.priority_data`).
 FLAG_ALLOCATE_PRIORITY = 128
+#: The controller is a discrete state-space system, :func:`auvctl.controller.lti_law` on
+#: ``K_fb`` (its :func:`~auvctl.controller.lti_data`, whose state is updated; the demand of
+#: row ``k0`` is computed at the start of the call unless an earlier call did).
+FLAG_LTI_CONTROLLER = 256
 
 # -- divergence codes returned by :func:`run_intervals` (0: none) ---------------------------
 DIVERGED_NONFINITE = 1
@@ -512,8 +517,10 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
         The QP of ``FLAG_ALLOCATE_QP`` (:func:`auvctl.allocation.box_qp.qp_data`) or of
         ``FLAG_ALLOCATE_PRIORITY`` (:func:`auvctl.allocation.priority_qp.priority_data`);
         its working set is updated; else ignored.
-    K_fb : (6, 12) ndarray
-        The gain of ``FLAG_STATE_FEEDBACK``, else ignored.
+    K_fb : (6, 12) or (nc + 8, w) ndarray
+        The gain of ``FLAG_STATE_FEEDBACK``, or the packed controller of
+        ``FLAG_LTI_CONTROLLER`` (:func:`auvctl.controller.lti_data`; its state is updated),
+        else ignored.
 
     Returns
     -------
@@ -540,13 +547,18 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
     prio_alloc = (flags & FLAG_ALLOCATE_PRIORITY) != 0
     paper = (flags & FLAG_PAPER_CONTROLLER) != 0
     feedback = (flags & FLAG_STATE_FEEDBACK) != 0
+    lti = (flags & FLAG_LTI_CONTROLLER) != 0
     start = (flags & FLAG_START) != 0
     if start:
         for i in range(m):
             V[i] = 0.0
         _log_state(log, k0, y, n, V, state[12 + m], plant, _epoch(t_grid[k0], epoch_starts),
                    Bm, m)
-    if (paper and start) or feedback:
+    if lti:
+        if lti_law(y, eta_ref[k0], K_fb, k0, law):
+            for j in range(6):
+                log[k0, c_tau + j] = law[j]
+    elif (paper and start) or feedback:
         if paper:
             paper_law(y, eta_ref[k0], gains, law)
         else:
@@ -595,11 +607,13 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
             return code
         e = _epoch(t_next, epoch_starts)
         _log_state(log, k + 1, y, n, V, state[12 + m], plant, e, Bm, m)
-        if paper or feedback:
+        if paper or feedback or lti:
             if paper:
                 paper_law(y, eta_ref[k + 1], gains, law)
-            else:
+            elif feedback:
                 state_feedback_law(y, eta_ref[k + 1], K_fb, law)
+            else:
+                lti_law(y, eta_ref[k + 1], K_fb, k + 1, law)
             for j in range(6):
                 log[k + 1, c_tau + j] = law[j]
     return 0
