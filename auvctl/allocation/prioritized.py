@@ -69,7 +69,7 @@ from ..kinematics import DOF_NAMES
 from ..params import Vehicle
 from .base import Allocator
 from .pinv import weighted_pinv
-from .priority_qp import PRIORITY_FAILED, priority_data, prioritized_thrusts_batch
+from .priority_qp import PRIORITY_FAILED, prioritized_thrusts_batch, priority_data
 from .problem import AllocationProblem
 from .setup import MET_TOL, AllocationSetup
 
