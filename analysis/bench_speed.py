@@ -7,8 +7,9 @@ load. Only the public API and CLI that every version has are used.
 
 Measured:
 
-- the paper's Case 2 (500 s) with the pseudo-inverse, the closed forms and the fast QP at
-  10 Hz and 50 Hz control: best wall time of ``--repeat`` runs after one warm-up run;
+- the paper's Case 2 (500 s) with the pseudo-inverse, the closed forms, the fast QP and the
+  prioritised QP at 10 Hz and 50 Hz control: best wall time of ``--repeat`` runs after one
+  warm-up run;
 - ``auvctl simulate paper-case2`` as a process (with and without its figures): the first
   call with an empty compile cache and no kept answers (what a fresh install pays) and the
   next ones;
@@ -35,9 +36,17 @@ Usage::
     .venv/bin/python analysis/bench_speed.py [--baseline DIR] [--repeat 3] [--campaign]
         [--report] [--report-full] [--pvs DIR] [--no-write]
     .venv/bin/python analysis/bench_speed.py --kernel ROUNDS [--baseline DIR] [--repeat 5]
+    .venv/bin/python analysis/bench_speed.py --priority ROUNDS [--baseline DIR] [--repeat 3]
 
 ``--kernel`` measures only the closed loop in process (Case 1 and Case 2, pinv, 10 Hz),
 the two trees alternating, and prints the times without writing.
+
+``--priority ROUNDS`` measures only Case 2 with the prioritised QP on the plain path
+(10 Hz), in process: in each tree the allocator as it is (compiled where the tree compiles
+it) and with its compiled form taken away (DAQP level by level from Python at each
+instant, the path before it was compiled), and the same with a dynamic state-space
+controller (``LTIController``, the paper's law plus an integral) and the pseudo-inverse;
+the trees alternating, printed without writing.
 """
 
 from __future__ import annotations
@@ -61,7 +70,7 @@ import json, sys, time
 from auvctl.scenario import load_scenario
 rows = []
 for rate in (10, 50):
-    for name in ("pinv", "closed-form", "fast-qp"):
+    for name in ("pinv", "closed-form", "fast-qp", "prioritized-qp"):
         scen = load_scenario("paper-case2", [f"allocator.name={name}",
                                               f"simulation.control_rate={rate}"])
         alloc = scen.make_allocator()
@@ -145,6 +154,75 @@ for case in ("paper-case1", "paper-case2"):
     rows[case] = min(_t(scen, alloc) for _ in range(REPEAT))  # best wall, its CPU
 print(json.dumps(rows))
 """
+
+PRIORITY = r"""
+import json
+import numpy as np
+from auvctl.scenario import load_scenario
+rows = {}
+scen = load_scenario("paper-case2", ["allocator.name=prioritized-qp"])
+for label, compiled in (("prioritized-qp", True), ("prioritized-qp, DAQP from Python", False)):
+    alloc = scen.make_allocator()
+    if not compiled:
+        alloc.priority_form = lambda health=None: None
+    r = scen.run(allocator=alloc)  # warm-up: compile cache, allocator set-up
+    best = min(_t(scen, alloc) for _ in range(REPEAT))
+    rows[label] = [*best, bool(np.isnan(r.solve_time).all())]
+try:
+    import control as ct
+    from auvctl.linear.adapters import LTIController
+except ImportError:
+    LTIController = None
+if LTIController is not None:
+    pinv = load_scenario("paper-case2", ["allocator.name=pinv"])
+    g = pinv.gains
+    D = np.zeros((6, 12))
+    D[:3, :3] = g.k_v * g.k_rho * np.eye(3)
+    D[4, 4] = D[5, 5] = g.k_w * g.k_theta
+    D[:, 6:] = -np.diag([g.k_v, g.k_v, g.k_v, 0.0, g.k_w, g.k_w])
+    B = np.zeros((4, 12))
+    B[0, 0] = B[1, 1] = B[2, 2] = B[3, 5] = 1.0
+    C = np.zeros((6, 4))
+    C[0, 0] = C[1, 1] = C[2, 2] = C[5, 3] = 5.0
+    sys_c = ct.ss(-0.01 * np.eye(4), B, C, D)
+    alloc = pinv.make_allocator()
+    for label, compiled in (("LTIController + pinv", True),
+                            ("LTIController + pinv, force() from Python", False)):
+        def run(compiled=compiled):
+            c = LTIController(sys_c)
+            if not compiled:
+                c.compiled_form = lambda periods: None
+            t0, c0 = time.perf_counter(), time.process_time()
+            r = pinv.run(allocator=alloc, controller=c)
+            return time.perf_counter() - t0, time.process_time() - c0, r
+        r = run()[2]
+        best = min(run()[:2] for _ in range(REPEAT))
+        rows[label] = [*best, bool(np.isnan(r.solve_time).all())]
+print(json.dumps(rows))
+"""
+
+
+def priority_times(trees: dict[str, Path], rounds: int, repeat: int) -> dict[str, object]:
+    """The in-process time of Case 2 with the prioritised QP (compiled and DAQP paths) and
+    with a state-space controller (compiled and Python paths) in each tree, alternating the
+    trees' order from round to round; each round a fresh process per tree.
+
+    Returns the best wall time, the CPU time of that run and whether the run's allocation
+    was compiled, per tree and row over all rounds; every round's values; the 1-minute load
+    average before each process and the core count.
+    """
+    code = CASE2_HEAD + PRIORITY.replace("REPEAT", str(repeat))
+    runs: dict[str, list] = {label: [] for label in trees}
+    loads = []
+    for r in range(rounds):
+        order = list(trees.items()) if r % 2 == 0 else list(trees.items())[::-1]
+        for label, tree in order:
+            loads.append(round(os.getloadavg()[0], 1))
+            runs[label].append(_python(tree, code))
+    best = {label: {row: min(x[row] for x in rs) for row in rs[0]}
+            for label, rs in runs.items()}
+    return {"best_wall_cpu_s_compiled": best, "rounds": runs, "load_1min": loads,
+            "cores": os.cpu_count()}
 
 
 def kernel_times(trees: dict[str, Path], rounds: int, repeat: int) -> dict[str, object]:
@@ -438,10 +516,20 @@ def main() -> None:
                          "shown beside; repeatable, instead of --baseline")
     ap.add_argument("--rst-only", action="store_true",
                     help="only rewrite speed.rst from an existing speed.json")
+    ap.add_argument("--priority", type=int, metavar="ROUNDS",
+                    help="only Case 2 with the prioritised QP (compiled and DAQP paths) and "
+                         "with a state-space controller, in process, in this tree and "
+                         "--baseline, alternating, ROUNDS rounds; printed as JSON")
     ap.add_argument("--kernel", type=int, metavar="ROUNDS",
                     help="only the in-process Case 1 and Case 2 times (pinv, 10 Hz) of this "
                          "tree and --baseline, alternating, ROUNDS rounds; printed as JSON")
     args = ap.parse_args()
+    if args.priority:
+        trees = {"now (this tree)": ROOT}
+        if args.baseline is not None:
+            trees = {"baseline": args.baseline.resolve(), **trees}
+        print(json.dumps(priority_times(trees, args.priority, args.repeat), indent=1))
+        return
     if args.kernel:
         trees = {"now (this tree)": ROOT}
         if args.baseline is not None:
