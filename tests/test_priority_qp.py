@@ -216,6 +216,36 @@ def test_closed_loop_compiled_equals_the_daqp_loop(name, extra):
     assert np.array_equal(compiled.allocation_status, reference.allocation_status)
 
 
+def test_an_instant_the_solver_gives_up_on_is_allocated_by_daqp():
+    """The compiled loop's hand-over: data whose objective scale is NaN make every stage
+    non-finite, so the compiled solver gives up on every demand outside the pseudo-inverse's
+    reach (those it still answers by the shortcut); each such instant is allocated by DAQP
+    from Python and the loop goes on compiled. The run is the DAQP loop's."""
+    from auvctl.allocation.priority_qp import _offsets
+
+    scen = _path_scenario("paper-case2", ["duration=250"])
+    broken = scen.make_allocator()
+    form = broken.priority_form
+
+    def nan_scale(health=None):
+        data = form(health)
+        m, n = int(data[0, 0]), int(data[0, 1])
+        data[0, _offsets(m, n)[11]] = np.nan  # T_ref
+        return data
+
+    broken.priority_form = nan_scale
+    mixed = scen.run(allocator=broken)
+    daqp_alloc = scen.make_allocator()
+    daqp_alloc.priority_form = lambda health=None: None
+    reference = scen.run(allocator=daqp_alloc)
+    handed = np.isfinite(mixed.solve_time)
+    assert 0 < handed.sum() < handed.size  # some instants each way
+    # Identical allocations (DAQP, or the pseudo-inverse that both take inside the
+    # attainable set): the runs agree to the round-off of the shortcut's two products.
+    assert np.max(np.abs(mixed.eta - reference.eta)) <= 1e-9
+    assert np.array_equal(mixed.allocation_status, reference.allocation_status)
+
+
 def test_changed_daqp_settings_keep_the_python_path():
     vehicle = load_vehicle("paper-auv")
     alloc = make_allocator("prioritized-qp", vehicle, settings={"eta_prox": 1e-11})

@@ -94,7 +94,7 @@ RANK_TOL = 1e-10
 MAX_ITER = 200
 
 #: Returned by :func:`solve_stage` and :func:`prioritized_thrusts` when they give up
-#: (iteration limit, a non-finite demand).
+#: (iteration limit, a non-finite demand or solution).
 PRIORITY_FAILED = -1
 
 #: The pseudo-inverse is the lexicographic solution when it meets the demand to
@@ -286,7 +286,8 @@ def _nnls(M: np.ndarray, d: np.ndarray, v: np.ndarray) -> None:
             for c in range(k):
                 j = idx[c]
                 if sol[j] <= 0.0:
-                    a = v[j] / (v[j] - sol[j])
+                    den = v[j] - sol[j]
+                    a = v[j] / den if den > 0.0 else 0.0
                     if a < alpha:
                         alpha = a
             for j in range(q):
@@ -605,6 +606,9 @@ def prioritized_thrusts(tau: np.ndarray, data: np.ndarray, lb: np.ndarray, ub: n
         if code == PRIORITY_FAILED:
             return code
         total += code
+    for i in range(m):
+        if not math.isfinite(x[i]):  # overflow of a huge demand: give up, not a NaN
+            return PRIORITY_FAILED
     for i in range(m):
         if work[i] == 0.0:
             thrust[i] = 0.0

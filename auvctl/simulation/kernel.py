@@ -105,7 +105,7 @@ MODEL_SOURCES = ("kinematics.py", "rotor.py", "vehicle.py", "controller.py",
 #: SHA-256 of the sources of :data:`MODEL_SOURCES` (:func:`auvctl._jit.source_digest`),
 #: which the loop below compiles in (see the module docstring);
 #: ``tests/test_simulation_kernel.py`` says when it no longer matches.
-PRIMITIVES_SHA256 = "84561ce86530f0507cc0259c1a40c46d70e0aa02f2c6689176f4ede3fb4f63dd"
+PRIMITIVES_SHA256 = "21ee7ea4bc4da8c95bbe8cd2a312c78b0073b5ec6aab14f3b42ced132ed114f8"
 
 __all__ = [
     "PRIMITIVES_SHA256",
