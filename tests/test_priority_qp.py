@@ -216,6 +216,25 @@ def test_closed_loop_compiled_equals_the_daqp_loop(name, extra):
     assert np.array_equal(compiled.allocation_status, reference.allocation_status)
 
 
+def test_the_fault_aware_scenario_s_allocator_on_the_plain_path_runs_compiled():
+    """paper-case2-ftc's allocation (its levels and yaw weight) with the path itself as
+    guidance (``guidance=None``) runs fully compiled and is the DAQP loop's run; with its
+    own fault-aware guidance the loop asks guidance, controller and allocator from Python."""
+    from auvctl.scenario import load_scenario
+
+    scen = load_scenario("paper-case2-ftc", ["duration=250"])
+    compiled = scen.run(guidance=None)
+    daqp_alloc = scen.make_allocator()
+    daqp_alloc.priority_form = lambda health=None: None
+    reference = scen.run(allocator=daqp_alloc, guidance=None)
+    assert np.isnan(compiled.solve_time).all()
+    # As in the closed-loop test above (1e-9 m; measured 2.5e-13 m over these 250 s).
+    assert np.max(np.abs(compiled.eta - reference.eta)) <= 1e-9
+    assert np.array_equal(compiled.allocation_status, reference.allocation_status)
+    own = scen.run(allocator=scen.make_allocator())
+    assert np.isfinite(own.solve_time).all()
+
+
 def test_an_instant_the_solver_gives_up_on_is_allocated_by_daqp():
     """The compiled loop's hand-over: data whose objective scale is NaN make every stage
     non-finite, so the compiled solver gives up on every demand outside the pseudo-inverse's
