@@ -36,6 +36,7 @@ SECOND_ENV := OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 OMP_NUM_THREADS=1 \
 PLAIN_TESTS := tests/test_rotor.py tests/test_thruster.py tests/test_vehicle.py tests/test_controller.py \
 	tests/test_current_limit.py tests/test_simulation_kernel.py tests/test_simulation.py \
 	tests/test_reference_results.py tests/test_box_qp.py tests/test_priority_qp.py \
+	tests/test_lti_compiled.py \
 	tests/test_t200_vehicle.py
 
 .PHONY: demo quick test test-second test-plain test-latest docs bench lint clean
