@@ -405,9 +405,16 @@ def _rst(record: dict) -> list[str]:
         return f"{r['wall_time_s']:.{digits}f}" + (
             f" ({r['cpu_time_s']:.{digits}f})" if "cpu_time_s" in r else "")
 
-    for i, r in enumerate(trees[0]["case2"]):
+    # Rows by (allocator, rate), in the order of the tree that ran the most: an earlier
+    # record (--baseline-record) may lack the allocators added since.
+    def key(r: dict) -> tuple[str, int]:
+        return r["allocator"], r["control_rate_hz"]
+
+    longest = max((t["case2"] for t in trees), key=len)
+    for r in longest:
         row(f"Case 2, ``{r['allocator']}``, {r['control_rate_hz']} Hz, wall (CPU) [s]",
-            [cell(t["case2"][i], 3) for t in trees])
+            [next((cell(x, 3) for x in t["case2"] if key(x) == key(r)), "not run")
+             for t in trees])
     def ratio(t: dict, a: str, b: str, rate: int) -> str:
         rows = {r["allocator"]: r for r in t["case2"] if r["control_rate_hz"] == rate}
         if a in rows and b in rows:
