@@ -53,7 +53,7 @@ import numpy as np
 from .._jit import jit, jit_inline
 from ..allocation.box_qp import QP_FAILED, qp_thrusts
 from ..allocation.priority_qp import PRIORITY_FAILED, prioritized_thrusts
-from ..controller import LAW_OUTPUTS, lti_law, paper_law, state_feedback_law
+from ..controller import LAW_OUTPUTS, lti_law, paper_law, state_feedback_law, tracking_error
 from ..rotor import (
     armature_current_coef,
     directional_law,
@@ -623,7 +623,8 @@ def warm_up() -> None:
     """Compile :func:`run_intervals` for the argument types the simulator passes (or load it
     from Numba's cache) by running a two-interval loop of a one-thruster plant, and the
     compiled model functions the Python API calls (the vehicle's right-hand side, the
-    paper's law, the voltage map, the rotor over a time grid) for the types it passes."""
+    paper's law, a state-space controller's input, the voltage map, the rotor over a time
+    grid) for the types it passes."""
     m, K = 1, 2
     vp = np.zeros(VP_SIZE)
     vp[VP_M:VP_M + 36:7] = 1.0  # identity mass matrix
@@ -647,6 +648,8 @@ def warm_up() -> None:
                       np.ones((6, m)), vp, np.full(3, 10.0), log, qp, np.zeros((6, 12)))
     vehicle_rhs(np.zeros(12), np.zeros(6), vp, np.empty(12))
     paper_law(np.zeros(12), np.zeros(6), np.ones(6), np.empty(LAW_OUTPUTS))
+    for inputs in (6, 12):  # LTIController.inputs
+        tracking_error(np.zeros(12), np.zeros(6), np.empty(inputs))
     ones = np.ones(m)
     thrust_voltages(np.zeros((1, m)), ones, ones, ones, ones, np.empty((1, m)))
     thrust_voltages_dir(np.zeros((1, m)), ones, ones, ones, ones, ones, ones, ones, ones,
