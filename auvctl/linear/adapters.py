@@ -146,12 +146,11 @@ class LTIController:
         given lengths, or None.
 
         :func:`auvctl.controller.lti_data` of the state after :meth:`reset`: for a discrete
-        system its
-        matrices, for a continuous one its zero-order hold over the control period (what
-        :meth:`force` uses). None -- the loop then calls :meth:`force` from Python --
-        when the intervals are not all the one the update is for (a discrete system's
-        ``dt`` differing from them, which :meth:`force` reports; a continuous system's
-        shorter last interval).
+        system its matrices, for a continuous one its zero-order hold over the control
+        period (what :meth:`force` uses). None -- the loop then calls :meth:`force` from
+        Python -- when the intervals are not all the one the update is for (a discrete
+        system's ``dt`` differing from them, which :meth:`force` reports; a continuous
+        system's shorter last interval).
 
         Parameters
         ----------
