@@ -30,6 +30,13 @@ Sampling: a discrete system (``dt > 0``) is stepped once per control instant and
 continuous one is discretised exactly for a held input (zero-order hold,
 ``[[A, B], [0, 0]]`` exponentiated over each interval, cached per interval length) --
 the same hold the simulator applies to the force demand.
+
+In the compiled closed loop (the precomputed path, the oracle's health estimate, a
+compiled allocator) the same update runs as compiled code,
+:func:`auvctl.controller.lti_law` on :meth:`LTIController.compiled_form`, with the input
+of :func:`auvctl.controller.tracking_error` that :meth:`LTIController.inputs` computes
+too; after the run the controller holds the state :meth:`LTIController.force` would have
+left.
 """
 
 from __future__ import annotations

@@ -39,11 +39,13 @@ This loop runs as compiled code (:mod:`auvctl.simulation.kernel`, Numba, on the 
 model functions of :mod:`auvctl.rotor`, :mod:`auvctl.vehicle` and :mod:`auvctl.controller`,
 the same ones the Python API calls): the rotor solution, the vehicle right-hand
 side, the RK4 steps, thrust, current and energy, the paper's controller and the logging;
-also the allocation when the allocator is a fixed linear map per health state
-(pseudo-inverse, closed forms) and the health estimate is the oracle's. Any other
-allocator or estimator is called from Python once per control instant between compiled
-intervals. The tests check the model functions against independent forms of each equation
-and the whole loop against ``solve_ivp``.
+on the precomputed path with the oracle's health estimate also the reconfigurable LQR and
+any state-space controller (:class:`~auvctl.linear.adapters.LTIController`), and the
+allocation when the allocator is a fixed linear map per health state (pseudo-inverse,
+closed forms), the fast QP or the prioritised QP (:mod:`auvctl.simulation.compiled`). Any
+other guidance, controller, allocator or estimator is called from Python once per control
+instant between compiled intervals. The tests check the model functions against
+independent forms of each equation and the whole loop against ``solve_ivp``.
 
 A thruster whose driver limits its current (``ThrusterParams.I_max``; none by default, as
 in the paper) has its voltage lowered so that ``|i_a| <= I_max``
