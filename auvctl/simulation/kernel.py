@@ -4,12 +4,15 @@ This module holds the numeric core of :func:`auvctl.simulation.simulate`'s defau
 integrator (``"zoh-exact"``), compiled with Numba (:func:`auvctl._jit.jit`: compiled once
 per install, then loaded from the cache), built on the compiled model functions themselves:
 the rotor of :mod:`auvctl.rotor`, the vehicle's right-hand side of :mod:`auvctl.vehicle`,
-the paper's law of :mod:`auvctl.controller` (so every equation the loop evaluates is the
+the paper's law, the state feedback and the state-space controller of
+:mod:`auvctl.controller` (so every equation the loop evaluates is the
 one the Python API evaluates). Python calls it through :func:`run_intervals`:
 
 - :func:`linear_allocation` -- ``T = G tau`` scaled or clipped to the bounds, and the
   voltage map (the pseudo-inverse and closed-form allocators of :mod:`auvctl.allocation`);
-  the bounded least-squares QP (``fast-qp``) is :func:`auvctl.allocation.box_qp.qp_thrusts`;
+  the bounded least-squares QP (``fast-qp``) is :func:`auvctl.allocation.box_qp.qp_thrusts`,
+  the prioritised QP (``prioritized-qp``)
+  :func:`auvctl.allocation.priority_qp.prioritized_thrusts`;
 
 - :func:`advance_piece` -- RK4 on the vehicle with the thrust taken at each stage time
   from the exact rotor solution, and the electrical energy by Simpson's rule;
@@ -49,7 +52,8 @@ import numpy as np
 
 from .._jit import jit, jit_inline
 from ..allocation.box_qp import QP_FAILED, qp_thrusts
-from ..controller import LAW_OUTPUTS, paper_law, state_feedback_law
+from ..allocation.priority_qp import PRIORITY_FAILED, prioritized_thrusts
+from ..controller import LAW_OUTPUTS, lti_law, paper_law, state_feedback_law, tracking_error
 from ..rotor import (
     armature_current_coef,
     directional_law,
@@ -95,12 +99,13 @@ from .kernel_layout import (  # the P_*/A_* indices are compiled in as constants
 #: The model modules whose compiled functions the loop below compiles in (directly or
 #: through each other), relative to the package root.
 MODEL_SOURCES = ("kinematics.py", "rotor.py", "vehicle.py", "controller.py",
-                 "allocation/box_qp.py", "simulation/kernel_layout.py")
+                 "allocation/box_qp.py", "allocation/priority_qp.py",
+                 "simulation/kernel_layout.py")
 
 #: SHA-256 of the sources of :data:`MODEL_SOURCES` (:func:`auvctl._jit.source_digest`),
 #: which the loop below compiles in (see the module docstring);
 #: ``tests/test_simulation_kernel.py`` says when it no longer matches.
-PRIMITIVES_SHA256 = "1ebb7458f3f60cfe3b1b84f602e3c565703a2a1d6a1bdea5d02e8166d6415a4d"
+PRIMITIVES_SHA256 = "21ee7ea4bc4da8c95bbe8cd2a312c78b0073b5ec6aab14f3b42ced132ed114f8"
 
 __all__ = [
     "PRIMITIVES_SHA256",
@@ -131,14 +136,22 @@ FLAG_ALLOCATE_QP = 32
 #: :func:`auvctl.controller.state_feedback_law` with the gain ``K_fb`` (the demand of row
 #: ``k0`` is computed again at the start of the call, with this call's gain).
 FLAG_STATE_FEEDBACK = 64
+#: The allocator is the prioritised QP, solved by
+#: :func:`auvctl.allocation.priority_qp.prioritized_thrusts` on ``qp`` (its
+#: :func:`~auvctl.allocation.priority_qp.priority_data`).
+FLAG_ALLOCATE_PRIORITY = 128
+#: The controller is a discrete state-space system, :func:`auvctl.controller.lti_law` on
+#: ``K_fb`` (its :func:`~auvctl.controller.lti_data`, whose state is updated; the demand of
+#: row ``k0`` is computed at the start of the call unless an earlier call did).
+FLAG_LTI_CONTROLLER = 256
 
 # -- divergence codes returned by :func:`run_intervals` (0: none) ---------------------------
 DIVERGED_NONFINITE = 1
 DIVERGED_SPEED = 2
 DIVERGED_RATE = 3
 DIVERGED_PITCH = 4
-#: Not a divergence: the QP solver gave up at instant ``k`` (``state``'s last entry), whose
-#: allocation is left to Python before the loop goes on from ``k``.
+#: Not a divergence: the QP solver (either) gave up at instant ``k`` (``state``'s last
+#: entry), whose allocation is left to Python before the loop goes on from ``k``.
 QP_STOPPED = 5
 
 
@@ -459,7 +472,9 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
 
     1. with ``FLAG_ALLOCATE_CLIP``/``_SCALE`` the demand is allocated by
        :func:`linear_allocation`, with ``FLAG_ALLOCATE_QP`` by
-       :func:`~auvctl.allocation.box_qp.qp_thrusts` and the voltage map; otherwise the thrust
+       :func:`~auvctl.allocation.box_qp.qp_thrusts` and the voltage map, with
+       ``FLAG_ALLOCATE_PRIORITY`` by
+       :func:`~auvctl.allocation.priority_qp.prioritized_thrusts`; otherwise the thrust
        commands come from ``T_in`` (Python's allocator, one instant per call) and the
        voltages from ``V_in`` or, with ``FLAG_VOLTAGE_FROM_THRUST``, from the thrusts
        through ``alloc``'s voltage map;
@@ -498,11 +513,14 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
         Divergence guards: max speed [m/s], max rate [rad/s], max ``|pitch|`` [rad].
     log : (K + 1, columns) ndarray
         The log (:func:`log_columns`).
-    qp : (m + 4, m) ndarray
-        The QP of ``FLAG_ALLOCATE_QP`` (:func:`auvctl.allocation.box_qp.qp_data`; its working
-        set is updated), else ignored.
-    K_fb : (6, 12) ndarray
-        The gain of ``FLAG_STATE_FEEDBACK``, else ignored.
+    qp : (m + 4, m) or (1, L) ndarray
+        The QP of ``FLAG_ALLOCATE_QP`` (:func:`auvctl.allocation.box_qp.qp_data`) or of
+        ``FLAG_ALLOCATE_PRIORITY`` (:func:`auvctl.allocation.priority_qp.priority_data`);
+        its working set is updated; else ignored.
+    K_fb : (6, 12) or (nc + 8, w) ndarray
+        The gain of ``FLAG_STATE_FEEDBACK``, or the packed controller of
+        ``FLAG_LTI_CONTROLLER`` (:func:`auvctl.controller.lti_data`; its state is updated),
+        else ignored.
 
     Returns
     -------
@@ -526,15 +544,21 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
     scale = (flags & FLAG_ALLOCATE_SCALE) != 0
     compiled_alloc = (flags & (FLAG_ALLOCATE_CLIP | FLAG_ALLOCATE_SCALE)) != 0
     qp_alloc = (flags & FLAG_ALLOCATE_QP) != 0
+    prio_alloc = (flags & FLAG_ALLOCATE_PRIORITY) != 0
     paper = (flags & FLAG_PAPER_CONTROLLER) != 0
     feedback = (flags & FLAG_STATE_FEEDBACK) != 0
+    lti = (flags & FLAG_LTI_CONTROLLER) != 0
     start = (flags & FLAG_START) != 0
     if start:
         for i in range(m):
             V[i] = 0.0
         _log_state(log, k0, y, n, V, state[12 + m], plant, _epoch(t_grid[k0], epoch_starts),
                    Bm, m)
-    if (paper and start) or feedback:
+    if lti:
+        if lti_law(y, eta_ref[k0], K_fb, k0, law):
+            for j in range(6):
+                log[k0, c_tau + j] = law[j]
+    elif (paper and start) or feedback:
         if paper:
             paper_law(y, eta_ref[k0], gains, law)
         else:
@@ -552,6 +576,13 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
             for j in range(6):
                 tau[j] = log[k, c_tau + j]
             if qp_thrusts(tau, G, qp, alloc[A_LB], alloc[A_UB], T) == QP_FAILED:
+                state[12 + m + 1] = k
+                return QP_STOPPED
+            _voltages(T, alloc, V)
+        elif prio_alloc:
+            for j in range(6):
+                tau[j] = log[k, c_tau + j]
+            if prioritized_thrusts(tau, qp, alloc[A_LB], alloc[A_UB], T) == PRIORITY_FAILED:
                 state[12 + m + 1] = k
                 return QP_STOPPED
             _voltages(T, alloc, V)
@@ -576,11 +607,13 @@ def run_intervals(k0: int, k1: int, flags: int, state: np.ndarray, V_in: np.ndar
             return code
         e = _epoch(t_next, epoch_starts)
         _log_state(log, k + 1, y, n, V, state[12 + m], plant, e, Bm, m)
-        if paper or feedback:
+        if paper or feedback or lti:
             if paper:
                 paper_law(y, eta_ref[k + 1], gains, law)
-            else:
+            elif feedback:
                 state_feedback_law(y, eta_ref[k + 1], K_fb, law)
+            else:
+                lti_law(y, eta_ref[k + 1], K_fb, k + 1, law)
             for j in range(6):
                 log[k + 1, c_tau + j] = law[j]
     return 0
@@ -590,7 +623,8 @@ def warm_up() -> None:
     """Compile :func:`run_intervals` for the argument types the simulator passes (or load it
     from Numba's cache) by running a two-interval loop of a one-thruster plant, and the
     compiled model functions the Python API calls (the vehicle's right-hand side, the
-    paper's law, the voltage map, the rotor over a time grid) for the types it passes."""
+    paper's law, a state-space controller's input, the voltage map, the rotor over a time
+    grid) for the types it passes."""
     m, K = 1, 2
     vp = np.zeros(VP_SIZE)
     vp[VP_M:VP_M + 36:7] = 1.0  # identity mass matrix
@@ -614,6 +648,8 @@ def warm_up() -> None:
                       np.ones((6, m)), vp, np.full(3, 10.0), log, qp, np.zeros((6, 12)))
     vehicle_rhs(np.zeros(12), np.zeros(6), vp, np.empty(12))
     paper_law(np.zeros(12), np.zeros(6), np.ones(6), np.empty(LAW_OUTPUTS))
+    for inputs in (6, 12):  # LTIController.inputs
+        tracking_error(np.zeros(12), np.zeros(6), np.empty(inputs))
     ones = np.ones(m)
     thrust_voltages(np.zeros((1, m)), ones, ones, ones, ones, np.empty((1, m)))
     thrust_voltages_dir(np.zeros((1, m)), ones, ones, ones, ones, ones, ones, ones, ones,
