@@ -176,6 +176,25 @@ def test_sls_and_mls_are_the_exact_sequential_solution(vehicle):
         assert a.status == b.status
 
 
+
+def test_sls_range_basis_given_or_computed_is_the_same_solve():
+    # The allocator computes the range basis of its scaled matrix once per health state and
+    # passes it to every solve; sequential_ls given it must return what it returns when it
+    # computes the basis itself, bit for bit (the same SVD of the same matrix).
+    from auvctl.allocation.sequential import sequential_ls
+
+    sls = make_allocator("sls", ROV)
+    for tau, h in cases(ROV, 20, seed=6):
+        s = sls.setup(h)
+        d = s.data
+        J = s.idx
+        args = (d["A"], tau / d["T_ref"], s.lb[J] / d["S"], s.ub[J] / d["S"], d["w"],
+                np.zeros(J.size))
+        x_own, info_own = sequential_ls(*args)
+        x_given, info_given = sequential_ls(*args, U=d["U"])
+        assert np.array_equal(x_own, x_given) and info_own == info_given
+        np.testing.assert_array_equal(d["U"], range_basis(d["A"]))
+
 def test_sls_equals_pinv_inside_bounds():
     sls, pinv = make_allocator("sls", PAPER), make_allocator("pinv", PAPER)
     for tau, h in cases(PAPER, 20, seed=5):

@@ -399,3 +399,35 @@ def test_bad_lag_and_period(paper_vehicle, loop):
         linearize_loop(paper_vehicle, lag_scale=-1.0)
     with pytest.raises(InputError, match=r"control period \[s\]: expected a positive"):
         loop.closed_loop(0.0)
+
+
+def test_sampled_plant_and_stability_are_computed_once_per_period(paper_vehicle, paper_model):
+    # LoopModel keeps its ZOH sampling and stability per period: the margins of every
+    # channel at one period share them. What it keeps must be what a fresh computation
+    # gives (bit for bit: the same call on the same matrices), read-only, and not carried
+    # into a copy with another plant.
+    loop = linearize_loop(paper_vehicle, model=paper_model)
+    fresh = ct.sample_system(ct.ss(loop.A_plant, loop.B_plant, np.eye(loop.n_states),
+                                   np.zeros((loop.n_states, 6))), 0.1, method="zoh")
+    A, B = loop._discrete(0.1)
+    assert np.array_equal(A, fresh.A) and np.array_equal(B, fresh.B)
+    assert loop._discrete(0.1)[0] is A  # kept
+    with pytest.raises(ValueError):
+        A[0, 0] = 1.0  # shared by later calls: read-only
+    m1 = loop.margins(0, 0.1)
+    again = linearize_loop(paper_vehicle, model=paper_model)
+    assert again.margins(0, 0.1) == m1 == loop.margins(0, 0.1)
+    slow = dataclasses.replace(loop, A_plant=0.5 * loop.A_plant)
+    assert not np.array_equal(slow._discrete(0.1)[0], A)
+    assert slow.stability(0.1) == stability_from_scratch(slow, 0.1)
+    with pytest.raises(InputError, match="control period"):
+        loop.stability(-1.0)  # checked before anything is kept
+
+
+def stability_from_scratch(loop, period):
+    from auvctl.linear.loop import stability_of
+
+    d = ct.sample_system(ct.ss(loop.A_plant, loop.B_plant, np.eye(loop.n_states),
+                               np.zeros((loop.n_states, 6))), period, method="zoh")
+    return stability_of(np.linalg.eigvals(np.asarray(d.A) + np.asarray(d.B) @ loop.K_state),
+                        discrete=True)

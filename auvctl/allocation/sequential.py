@@ -77,6 +77,7 @@ class SLSInfo:
 def sequential_ls(
     A: NDArray[np.float64], b: NDArray[np.float64], lb: NDArray[np.float64],
     ub: NDArray[np.float64], w: NDArray[np.float64], xd: NDArray[np.float64],
+    U: NDArray[np.float64] | None = None,
 ) -> tuple[NDArray[np.float64], SLSInfo]:
     """Solve ``min_{x in M} ||W^1/2 (x - xd)||``, ``M = argmin_{lb<=x<=ub} ||A x - b||``.
 
@@ -92,6 +93,9 @@ def sequential_ls(
         Positive effort weights.
     xd : (n,) ndarray
         Desired ``x``.
+    U : (r, k) ndarray, optional
+        Orthonormal basis of the range of ``A`` (:func:`auvctl._linalg.range_basis`), for a
+        caller that solves many problems with the same ``A``; computed here if omitted.
 
     Returns
     -------
@@ -115,7 +119,8 @@ def sequential_ls(
         return np.clip(np.zeros(n), lb, ub), SLSInfo(False, f"BVLS: {r1.message}")
     x1[fr] = r1.x
     v = A @ x1
-    U = range_basis(A)
+    if U is None:
+        U = range_basis(A)
     if U.shape[1] == 0:
         return x1, SLSInfo(True, "no producible direction")
     C = U.T @ A
@@ -169,6 +174,8 @@ class SequentialLSAllocator(Allocator):
         s.data["T_ref"] = T_ref
         s.data["A"] = (self.dof_weights[:, None] * self.B[:, J]) * S[None, :] / T_ref
         s.data["w"] = self.weights[J] * S**2 / T_ref**2
+        # The range of A, once per health state rather than once per demand (an SVD).
+        s.data["U"] = range_basis(s.data["A"])
 
     def solve_scaled(
         self, tau: NDArray[np.float64], s: AllocationSetup, lb: NDArray[np.float64],
@@ -200,7 +207,7 @@ class SequentialLSAllocator(Allocator):
         S, T_ref = d["S"], d["T_ref"]
         wJ = d["w"] if w is None else w[J] * S**2 / T_ref**2
         x, info = sequential_ls(d["A"], self.dof_weights * tau / T_ref, lb[J] / S, ub[J] / S,
-                                wJ, Td[J] / S)
+                                wJ, Td[J] / S, d["U"])
         T = np.zeros(self.m)
         T[J] = x * S
         return T, info

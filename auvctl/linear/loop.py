@@ -215,6 +215,11 @@ class LoopModel:
     K_ref: NDArray[np.float64]
     P_alloc: NDArray[np.float64]
     state_names: tuple[str, ...] = field(default=())
+    #: What :meth:`_discrete` and :meth:`stability` computed, by period: the margins of
+    #: every channel at one period share one ZOH sampling (a matrix exponential) and one
+    #: eigenvalue problem. The fields above are frozen; a copy made with
+    #: :func:`dataclasses.replace` starts with an empty cache.
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
     def n_states(self) -> int:
@@ -240,9 +245,14 @@ class LoopModel:
             raise InputError(
                 f"control period [s]: expected a positive number in [{PERIOD_RANGE[0]:g}, "
                 f"{PERIOD_RANGE[1]:g}] s, got {period!r}")
-        d = ct.sample_system(ct.ss(self.A_plant, self.B_plant, np.eye(self.n_states),
-                                   np.zeros((self.n_states, 6))), period, method="zoh")
-        return np.asarray(d.A), np.asarray(d.B)
+        key = ("zoh", float(period))
+        if key not in self._cache:
+            d = ct.sample_system(ct.ss(self.A_plant, self.B_plant, np.eye(self.n_states),
+                                       np.zeros((self.n_states, 6))), period, method="zoh")
+            A, B = np.array(d.A, dtype=float), np.array(d.B, dtype=float)
+            A.flags.writeable = B.flags.writeable = False  # shared by every later call
+            self._cache[key] = (A, B)
+        return self._cache[key]
 
     def closed_loop(self, period: float | None = None) -> ct.StateSpace:
         """Closed loop from the reference deviation ``d eta_ref`` (6) to the 12 vehicle
@@ -283,8 +293,11 @@ class LoopModel:
 
         See :func:`stability_of`; with ``period`` the sampled (ZOH) loop's poles ``z``.
         """
-        A = np.asarray(self.closed_loop(period).A)
-        return stability_of(np.linalg.eigvals(A), discrete=period is not None)
+        key = ("stability", None if period is None else float(period))
+        if key not in self._cache:
+            A = np.asarray(self.closed_loop(period).A)
+            self._cache[key] = stability_of(np.linalg.eigvals(A), discrete=period is not None)
+        return self._cache[key]
 
     def loop_transfer(self, channel: int | str, period: float | None = None) -> ct.StateSpace:
         """Loop transfer ``L_i`` broken at the plant input of force channel ``channel``.
