@@ -213,7 +213,7 @@ def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
                 if refused[i, j]:
                     text = "n.a."
                 # dark text on viridis' light end and on the blank of a missing value
-                ax.text(j, i, text, ha="center", va="center", fontsize=8,
+                ax.text(j, i, text, ha="center", va="center", fontsize=8, in_layout=False,
                         color="w" if shown[i, j] <= -1.0 else "k")  # black on light cells, blank
         # One colour scale for the three metric panels (same map and limits).
         bar = fig.colorbar(im, ax=axes[2], fraction=0.08, pad=0.03)
@@ -233,11 +233,12 @@ def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
                           "n.a.: strategy not applicable", fontsize=8)
         for (i, j), v in np.ndenumerate(code):
             if np.isnan(v):
-                axes[3].text(j, i, "not run", ha="center", va="center", fontsize=8)
+                axes[3].text(j, i, "not run", ha="center", va="center", fontsize=8,
+                             in_layout=False)
                 continue
             k = labels[int(v)]
             axes[3].text(j, i, _SHORT.get(k, k), ha="center", va="center", fontsize=8,
-                         color=_TEXT_ON.get(k, "black"))
+                         color=_TEXT_ON.get(k, "black"), in_layout=False)
         for ax in axes:
             ax.set_xticks(range(len(strategies)))
             ax.set_xticklabels(strategies, rotation=40, ha="right", fontsize=8)
