@@ -3,7 +3,8 @@
 Each study runs alone in a fresh Python process under :mod:`cProfile`, through the API
 the report uses (``auvctl.studies.load_study(key).run(out, quick=...)``), so its imports
 and the first calls of the compiled model functions are counted as a report worker pays
-them. Runs that a study hands to a campaign's worker processes are not profiled (the
+them. The profile's clock is the process's CPU time (on a shared machine wall time
+includes the waits for a core). Runs that a study hands to a campaign's worker processes are not profiled (the
 profile shows the study waiting for them). Printed per study: its wall and CPU time, the
 load average, the time in figure saving (``plotting._style.save_figure``, PNG and SVG),
 in imports, and the auvctl functions with the largest cumulative time. cProfile slows
@@ -38,7 +39,7 @@ key, quick, prof, out = sys.argv[1], sys.argv[2] == "quick", sys.argv[3], Path(s
 from auvctl.studies import load_study
 out.mkdir(parents=True, exist_ok=True)
 load = os.getloadavg()[0]
-p = cProfile.Profile()
+p = cProfile.Profile(time.process_time)  # CPU time: the machine may be shared
 t0, c0 = time.perf_counter(), time.process_time()
 p.enable()
 load_study(key).run(out, quick=quick)
