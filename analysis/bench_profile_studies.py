@@ -4,12 +4,12 @@ Each study runs alone in a fresh Python process under :mod:`cProfile`, through t
 the report uses (``auvctl.studies.load_study(key).run(out, quick=...)``), so its imports
 and the first calls of the compiled model functions are counted as a report worker pays
 them. The profile's clock is the process's CPU time (on a shared machine wall time
-includes the waits for a core). Runs that a study hands to a campaign's worker processes are not profiled (the
-profile shows the study waiting for them). Printed per study: its wall and CPU time, the
-load average, the time in figure saving (``plotting._style.save_figure``, PNG and SVG),
-in imports, and the auvctl functions with the largest cumulative time. cProfile slows
-Python-heavy code (matplotlib's drawing most) by up to about 2x: the shares are what to
-read, not the absolute seconds.
+includes the waits for a core). Runs that a study hands to a campaign's worker processes
+are not profiled. Printed per study: its wall and CPU time, the load average, the time in
+figure saving (``plotting._style.save_figure``, PNG and SVG), in imports, and the auvctl
+functions with the largest cumulative time. cProfile slows Python-heavy code
+(matplotlib's drawing most) by up to about 2x: the shares are what to read, not the
+absolute seconds.
 
 Usage::
 
