@@ -225,6 +225,18 @@ def heading_command(result: SimulationResult, guidance: Any = None) -> NDArray[n
     return _command_and_recorded(result, guidance)[0]
 
 
+def _without_offset(result: SimulationResult, guidance: Any, t_on: float,
+                    offset: float) -> NDArray[np.float64]:
+    """:func:`heading_command` of a run flown with :class:`OffsetGuidance` around
+    ``guidance``, less ``offset`` [rad] where that is the recorded reference."""
+    command, recorded = _command_and_recorded(result, guidance)
+    # The recorded reference at a sample is the one computed at the last control instant
+    # at or before it, so the offset is in it from t_on on.
+    raised = ~recorded & (result.t >= t_on - 1e-9)
+    command[raised] = wrap_angle(command[raised] - offset)
+    return command
+
+
 def _command_and_recorded(result: SimulationResult, guidance: Any
                           ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """:func:`heading_command`, and which samples it took from the guidance's record."""
@@ -289,12 +301,7 @@ class OffsetGuidance:
         """The base guidance's own heading command in ``result`` (a run flown with this
         wrapper) [rad]: :func:`heading_command` of the base guidance, less the offset where
         that is the recorded reference (which carries the offset from ``t_on``)."""
-        command, recorded = _command_and_recorded(result, self.base)
-        # The recorded reference at a sample is the one computed at the last control
-        # instant at or before it, so the offset is in it from t_on on.
-        raised = ~recorded & (result.t >= self.t_on - 1e-9)
-        command[raised] = wrap_angle(command[raised] - self.offset)
-        return command
+        return _without_offset(result, self.base, self.t_on, self.offset)
 
     def reference(self, t: float, eta: NDArray[np.float64], nu: NDArray[np.float64],
                   health: ThrusterHealth) -> NDArray[np.float64]:
@@ -382,9 +389,7 @@ def offset_test(base: SimulationResult, shifted: SimulationResult, t_on: float,
     if base_command is None:
         base_command = base.eta_ref[:, 5]
     if shifted_command is None:
-        shifted_command = np.where(shifted.t >= t_on - 1e-9,
-                                   wrap_angle(shifted.eta_ref[:, 5] - OFFSET_RAD),
-                                   shifted.eta_ref[:, 5])
+        shifted_command = _without_offset(shifted, None, t_on, OFFSET_RAD)
     completed = bool(shifted.t[-1] >= window[1] - 1e-9 and base.t[-1] >= window[1] - 1e-9)
     inside = (t >= window[0]) & (t <= window[1])
     change = wrap_angle(shifted.eta[:n, 5] - base.eta[:n, 5])

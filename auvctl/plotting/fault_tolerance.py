@@ -245,9 +245,14 @@ def fault_map_plot(rows: Sequence[Mapping], strategies: Sequence[str],
             ax.grid(False)
         axes[0].set_yticks(range(len(sets)))
         axes[0].set_yticklabels(sets, fontsize=8)
+        top = 1.0
         if title:
+            # tight_layout leaves the title a strip a fixed fraction of the figure high, which
+            # on a tall map is thinner than the title: the title then sat on the three-line
+            # panel titles. A strip of 0.12 in more keeps them apart at every height.
+            top = 1.0 - 0.12 / fig.get_figheight()
             fig.suptitle(title, fontsize=10)
-        fig.tight_layout()
+        fig.tight_layout(rect=(0.0, 0.0, 1.0, top))
     return fig
 
 
